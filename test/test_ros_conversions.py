@@ -171,3 +171,25 @@ def test_path_and_duration_helpers():
     assert [p.pose.position.y for p in path.poses] == [0.0, 2.0]
     assert math.isclose(yaw_of(path.poses[1].pose.orientation), math.pi / 2)
     assert (to_duration(2.5e-9).sec, to_duration(2.5e-9).nanosec) == (0, 2)
+
+
+def test_fast_pose_builder_gives_the_same_messages_as_the_public_api():
+    """path_msg fills rosidl's slots directly; the result must equal, serialise like and
+    behave like a PoseStamped built through the constructors and setters."""
+    from rclpy.serialization import serialize_message
+
+    from moea_planner.ros import conversions
+
+    assert conversions._FAST_POSES, "rosidl slot layout changed: path_msg fell back to the slow builder"
+    header = Header(frame_id="map")
+    values = (header, 1.25, -3.5, math.sin(0.3), math.cos(0.3))
+    fast = conversions._pose_stamped_fast(*values)
+    checked = conversions._pose_stamped_checked(*values)
+    assert fast == checked
+    assert serialize_message(fast) == serialize_message(checked)
+    assert fast.pose.position.z == 0.0 and fast.pose.orientation.x == 0.0
+    fast.pose.position.x = 2.0              # setters still work on a fast-built message
+    assert fast.pose.position.x == 2.0 and fast != checked
+    path = path_msg(np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 3.0]]), header)
+    assert all(p.header is header for p in path.poses)
+    assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == [(0, 0), (1, 1), (1, 3)]

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Pose, PoseStamped, Quaternion
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from moea_planner_interfaces.msg import ParetoPath, ParetoSet
 from moea_planner_interfaces.srv import PlanParetoSet
 from nav_msgs.msg import OccupancyGrid, Path
@@ -275,26 +275,61 @@ def path_msg(points: np.ndarray, header: Header, goal_yaw: float | None = None) 
     has ``goal_yaw`` (radians) if given, else the heading of the last segment. Every pose
     shares ``header``.
 
-    Poses are filled in place (no keyword constructors, which build and discard default
-    sub-messages): a Pareto set has ~10^4 poses and this is the node's main cost.
+    A Pareto set has ~10^4 poses and building them is the node's main cost, so the poses
+    are made by :func:`_pose_stamped` (see there).
     """
     points = np.asarray(points, dtype=float)
     steps = np.diff(points, axis=0)
     yaws = np.arctan2(steps[:, 1], steps[:, 0]) if len(steps) else np.zeros(0)
     last = goal_yaw if goal_yaw is not None else (float(yaws[-1]) if len(yaws) else 0.0)
     yaws = np.append(yaws, last)
-    poses = []
-    for x, y, qz, qw in zip(points[:, 0].tolist(), points[:, 1].tolist(),
-                            np.sin(yaws / 2.0).tolist(), np.cos(yaws / 2.0).tolist()):
-        stamped = PoseStamped()
-        stamped.header = header
-        pose = stamped.pose
-        pose.position.x, pose.position.y = x, y
-        pose.orientation.z, pose.orientation.w = qz, qw
-        poses.append(stamped)
     msg = Path()
-    msg.header, msg.poses = header, poses
+    msg.header = header
+    msg.poses = [_pose_stamped(header, x, y, qz, qw) for x, y, qz, qw in
+                 zip(points[:, 0].tolist(), points[:, 1].tolist(),
+                     np.sin(yaws / 2.0).tolist(), np.cos(yaws / 2.0).tolist())]
     return msg
+
+
+def _pose_stamped_checked(header: Header, x: float, y: float, qz: float, qw: float) -> PoseStamped:
+    """A PoseStamped at (x, y, 0) with orientation (0, 0, qz, qw), through the public API."""
+    stamped = PoseStamped()
+    stamped.header = header
+    pose = stamped.pose
+    pose.position.x, pose.position.y = x, y
+    pose.orientation.z, pose.orientation.w = qz, qw
+    return stamped
+
+
+#: rosidl_generator_py stores every field ``f`` of a message in the slot ``_f`` (plus
+#: ``_check_fields``); the generated constructors build and discard a default sub-message per
+#: field and the setters type-check every value, ~9 µs per PoseStamped. Filling the slots of
+#: objects made with ``object.__new__`` gives equal messages in ~1.2 µs (the values are Python
+#: floats already). Used only when the installed classes have exactly that layout (test_ros_
+#: conversions checks that both builders give equal messages).
+_SLOTS = {PoseStamped: ("_header", "_pose"), Pose: ("_position", "_orientation"),
+          Point: ("_x", "_y", "_z"), Quaternion: ("_x", "_y", "_z", "_w")}
+_FAST_POSES = all(set(slots) | {"_check_fields"} == set(getattr(cls, "__slots__", ()))
+                  for cls, slots in _SLOTS.items())
+_CHECK_FIELDS = Point()._check_fields if _FAST_POSES else None
+
+
+def _pose_stamped_fast(header: Header, x: float, y: float, qz: float, qw: float) -> PoseStamped:
+    """Same message as :func:`_pose_stamped_checked`, built by filling the slots directly."""
+    new = object.__new__
+    position = new(Point)
+    position._x, position._y, position._z, position._check_fields = x, y, 0.0, _CHECK_FIELDS
+    orientation = new(Quaternion)
+    (orientation._x, orientation._y, orientation._z, orientation._w,
+     orientation._check_fields) = 0.0, 0.0, qz, qw, _CHECK_FIELDS
+    pose = new(Pose)
+    pose._position, pose._orientation, pose._check_fields = position, orientation, _CHECK_FIELDS
+    stamped = new(PoseStamped)
+    stamped._header, stamped._pose, stamped._check_fields = header, pose, _CHECK_FIELDS
+    return stamped
+
+
+_pose_stamped = _pose_stamped_fast if _FAST_POSES else _pose_stamped_checked
 
 
 def select_paths(n: int, best_index: int, max_paths: int) -> list[int]:
