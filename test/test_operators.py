@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from moea_planner.core import PlannerConfig, plan
+from moea_planner.core import PlannerConfig, World, plan
 from moea_planner.core import operators
-from moea_planner.core.batch import PathBatch, evaluate, splice
+from moea_planner.core.batch import PathBatch, evaluate, settle_safety, splice
 
 from core_worlds import independent_path_free, random_world, square_world
 
@@ -142,10 +142,10 @@ def test_zero_probabilities_leave_the_population_alone():
     assert np.array_equal(frozen.objectives, initial.objectives)
 
 
-def test_splice_keeps_cache_only_for_untouched_segments():
+def test_splice_keeps_cache_for_untouched_segments_and_bounds_derived_ones():
     path = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [4, 0]], float)
     batch = PathBatch.from_paths([path])
-    batch.seg_clear[:] = [10, 11, 12, 13]
+    batch.seg_clear[:] = batch.seg_upper[:] = [10, 11, 12, 13]
     moved = np.zeros((1, 5), bool)
     moved[0, 2] = True
     new_xy = batch.points.copy()
@@ -156,10 +156,81 @@ def test_splice_keeps_cache_only_for_untouched_segments():
     ins_xy[0, 3] = [3.5, 1]
     out = splice(batch, moved=moved, new_xy=new_xy, insert_after=insert, insert_xy=ins_xy)
     assert out.path(0).tolist() == [[0, 0], [1, 0], [2, 1], [3, 0], [3.5, 1], [4, 0]]
-    assert out.seg_clear[0, 0] == 10
-    assert np.isnan(out.seg_clear[0, 1:5]).all()
+    assert out.seg_clear[0, 0] == out.seg_upper[0, 0] == 10          # untouched: exact
+    # Derived from original segments 1, 2, 3, 3: old clearance minus the farthest end's
+    # distance (1) to the original segment.
+    assert out.seg_clear[0, 1:5].tolist() == [10, 11, 12, 12]
+    # Moved ends only: old value plus the larger end displacement; an inserted end: unbounded.
+    assert out.seg_upper[0, 1:5].tolist() == [12, 13, np.inf, np.inf]
+    assert np.isnan(out.seg_crit[0, 1:5]).all()
+    insert_clear = np.full((1, 5), np.nan)
+    insert_clear[0, 3] = 12.5                     # a known clearance of the inserted point caps both
+    out = splice(batch, insert_after=insert, insert_xy=ins_xy, insert_clear=insert_clear)
+    assert out.seg_upper[0, 3:5].tolist() == [12.5, 12.5]
     removed = np.zeros((1, 5), bool)
     removed[0, 1] = True
     out = splice(batch, removed=removed)
     assert out.path(0).tolist() == [[0, 0], [2, 0], [3, 0], [4, 0]]
     assert np.isnan(out.seg_clear[0, 0]) and out.seg_clear[0, 1:3].tolist() == [12, 13]
+    # A move farther than the old clearance proves nothing: the segment is queried again.
+    far = batch.points.copy()
+    far[0, 2] = [2, 11.5]
+    out = splice(batch, moved=moved, new_xy=far)
+    assert np.isnan(out.seg_clear[0, 1]) and np.isnan(out.seg_upper[0, 1])
+    assert out.seg_clear[0, 2] == 0.5                 # segment 2 (clearance 12) moved 11.5 away
+    # A zero-length segment is never accepted from bounds.
+    onto = batch.points.copy()
+    onto[0, 2] = [1, 0]
+    out = splice(batch, moved=moved, new_xy=onto)
+    assert np.isnan(out.seg_clear[0, 1])
+
+
+def _bounded_batch(world, path, slack):
+    """A one-row batch of ``path`` whose segments hold clearance ± slack instead of values."""
+    exact = world.segment_clearance(path[:-1], path[1:])
+    batch = PathBatch.from_paths([path])
+    batch.seg_clear[0] = exact - slack
+    batch.seg_upper[0] = exact + slack
+    return batch, exact
+
+
+def _count_clearance_queries(world, monkeypatch) -> list[int]:
+    calls = []
+    original = world.segment_clearance
+
+    def counting(a, b):
+        calls.append(len(a))
+        return original(a, b)
+    monkeypatch.setattr(world, "segment_clearance", counting)
+    return calls
+
+
+def test_evaluate_is_exact_from_bounds_and_queries_only_possible_minima(monkeypatch):
+    """evaluate must give the exact minimum clearance when the segments hold only bounds,
+    querying only segments whose lower bound lies below the row's least upper bound."""
+    world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]]], bounds=[0, 0, 10, 10])
+    path = np.array([[1, 1], [2, 8], [8, 8], [9, 2]], float)   # clearances 1, 2, 1
+    slack = np.array([0.5, 0.1, 0.5])
+    batch, exact = _bounded_batch(world, path, slack)
+    calls = _count_clearance_queries(world, monkeypatch)
+    assert evaluate(world, batch).all()
+    assert batch.objectives[0, 1] == pytest.approx(-exact.min(), rel=1e-12)
+    assert sum(calls) == 2           # the middle segment (>= 1.9) can never be the minimum
+    assert batch.seg_upper[0, 1] > batch.seg_clear[0, 1]
+
+
+def test_settle_safety_skips_rows_a_dominator_beats_at_their_best(monkeypatch):
+    world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]]], bounds=[0, 0, 10, 10])
+    path = np.array([[1, 1], [2, 8], [8, 8], [9, 2]], float)
+    slack = np.array([0.5, 0.1, 0.5])
+    batch, exact = _bounded_batch(world, path, slack)
+    assert evaluate(world, batch, exact_safety=False).all()
+    assert batch.objectives[0, 1] == pytest.approx(-(exact - slack).min())  # pessimistic
+    length, _, smooth = batch.objectives[0]
+    calls = _count_clearance_queries(world, monkeypatch)
+    # Shorter and smoother, and safer than this path's best case (-1.5): nothing is queried.
+    settle_safety(world, batch, np.array([[length - 1, -1.6, smooth - 1]]))
+    assert calls == [] and batch.objectives[0, 1] == pytest.approx(-0.5)
+    # A dominator less safe than the exact value (-1) cannot rule the row out: settled exactly.
+    settle_safety(world, batch, np.array([[length - 1, -0.9, smooth - 1]]))
+    assert sum(calls) >= 1 and batch.objectives[0, 1] == pytest.approx(-exact.min(), rel=1e-12)

@@ -75,3 +75,15 @@ def test_nondominated_mask_and_best_compromise():
     assert nondominated_mask(obj).tolist() == [True, True, True, False, False]
     assert best_compromise(obj[:3]) == 2
     assert best_compromise(np.array([[2.0, -1.0, 0.0]])) == 0
+
+
+def test_dominated_by_matches_the_definition():
+    from moea_planner.core.pareto import dominated_by
+
+    rng = np.random.default_rng(3)
+    points = rng.integers(0, 4, (60, 3)).astype(float)     # many ties
+    reference = rng.integers(0, 4, (40, 3)).astype(float)
+    expected = [any((r <= p).all() and (r < p).any() for r in reference) for p in points]
+    assert dominated_by(points, reference).tolist() == expected
+    assert dominated_by(points[:0], reference).shape == (0,)
+    assert not dominated_by(points, reference[:0]).any()

@@ -6,7 +6,9 @@ a probability mask picks the individuals it refines, their children are evaluate
 vectorised pass, feasible children join NEWPOP, and each individual whose child is infeasible
 is replaced by a repository member REP[h] before operator k + 1 sees it. The position-update
 child replaces its parent when feasible. Then REP = non-dominated(REP ∪ POP ∪ NEWPOP),
-truncated to capacity. The result is the same as the paper's individual-by-individual loop;
+truncated to capacity. Feasibility is exact at every stage; the exact minimum clearance of a
+child is settled once, at the generation's end, and only if it could be non-dominated
+(:func:`~.batch.settle_safety`): REP comes out the same as if every clearance were exact. The result is the same as the paper's individual-by-individual loop;
 only the order of the random draws differs.
 """
 from __future__ import annotations
@@ -17,7 +19,7 @@ from collections.abc import Callable
 import numpy as np
 
 from . import operators
-from .batch import PathBatch, evaluate
+from .batch import PathBatch, evaluate, settle_safety
 from .config import OPERATOR_NAMES, PlannerConfig
 from .objectives import evaluate_path
 from .pareto import best_compromise
@@ -114,9 +116,9 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
                 continue
             parents = pop.take(rows)
             children = _apply(name, world, parents, rng, config, grid)
-            if name == "safety":  # keep the critical points it computed
-                pop.seg_crit[rows] = parents.seg_crit
-            ok = evaluate(world, children)
+            if name == "safety":  # keep the critical points and clearances it computed
+                pop.put_segment_caches(rows, parents)
+            ok = evaluate(world, children, exact_safety=False)   # settled below
             evaluations += len(rows)
             good = np.nonzero(ok)[0]
             if name == "position_update":
@@ -128,8 +130,13 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
                 pop.put(bad, rep.members.take(rep.select(rng, len(bad))))
         if stop_reason == STOP_CANCELLED:
             break
+        # Exact safety for every candidate that could enter REP; the others are dominated by
+        # a member of REP whatever their clearance and drop out of the update anyway.
+        newpop = PathBatch.concat(newpop)
+        for batch in (pop, newpop):
+            settle_safety(world, batch, rep.members.objectives)
         pop_ok = ~np.isnan(pop.objectives).any(axis=1)
-        rep.update(PathBatch.concat([pop.take(np.nonzero(pop_ok)[0])] + newpop), rng)
+        rep.update(PathBatch.concat([pop.take(np.nonzero(pop_ok)[0]), newpop]), rng)
         pop = pop.trimmed()
         generation += 1
         if progress is not None:

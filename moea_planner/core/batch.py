@@ -4,11 +4,24 @@ A batch of B paths is stored as ``points`` (B, K, 2) float64 where row b holds `
 real points (start first, goal last) followed by copies of the goal. Padding segments have
 zero length, so batched length and turning-angle sums need no masks.
 
-``seg_clear`` (B, K−1) caches each segment's clearance (map units): NaN = not yet computed,
-negative = known infeasible, +inf = padding; ``seg_crit`` (B, K−1, 2) caches each segment's
-critical point (§4.2), NaN = not yet computed. Edits go through :func:`splice`, which keeps
-the cached values of every segment whose two endpoints are unchanged and consecutive, so a
-child only pays for the segments its operator created.
+Per segment the batch caches what Shapely computed, so a child only pays for what its operator
+changed (map units throughout):
+
+* ``seg_clear`` (B, K−1): the segment's clearance, or a lower bound of it;
+* ``seg_upper`` (B, K−1): an upper bound of the clearance; equal to ``seg_clear`` when the
+  clearance is known exactly. Both are NaN when nothing is known, ``INFEASIBLE`` when the
+  segment enters an obstacle or leaves the border, +inf for padding;
+* ``seg_crit`` (B, K−1, 2): the segment's critical point (§4.2), NaN = not yet computed.
+
+Edits go through :func:`splice`. A segment whose endpoints are unchanged consecutive points
+keeps its cache. A segment made by moving an endpoint or inserting a point into an original
+segment S gets *bounds* instead of a Shapely query: clearance is 1-Lipschitz, so every point of
+the new segment has clearance ≥ clearance(S) − (its distance to S), and that distance is at
+most the larger of its two endpoints' distances to S; when that lower bound is positive the new
+segment is certainly feasible. :func:`settle_safety` then queries exactly only the segments that
+could hold the path's minimum clearance (lower bound below the path's least upper bound), and
+only for paths that could still be non-dominated, so the safety objective is exact where it
+matters while most moved segments never reach GEOS.
 """
 from __future__ import annotations
 
@@ -17,10 +30,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .objectives import batch_length_smoothness
+from .pareto import dominated_by
 from .world import World
 
-#: seg_clear marker of a segment that enters an obstacle or leaves the border.
+#: seg_clear / seg_upper marker of a segment that enters an obstacle or leaves the border.
 INFEASIBLE = -1.0
+
+#: Per-segment cache arrays of a PathBatch and the value their padding columns hold.
+_SEGMENT_CACHES = (("seg_clear", np.inf), ("seg_upper", np.inf), ("seg_crit", np.nan))
 
 
 @dataclass
@@ -30,7 +47,8 @@ class PathBatch:
     Attributes:
         points: (B, K, 2) float64, map units.
         counts: (B,) int64, real points per row (>= 2).
-        seg_clear: (B, K-1) float64 segment clearance cache.
+        seg_clear: (B, K-1) float64 segment clearance (or lower bound) cache.
+        seg_upper: (B, K-1) float64 upper bound of the segment clearance.
         seg_crit: (B, K-1, 2) float64 critical-point cache.
         objectives: (B, 3) float64 (length, safety, smoothness); NaN until evaluated.
     """
@@ -38,6 +56,7 @@ class PathBatch:
     points: np.ndarray
     counts: np.ndarray
     seg_clear: np.ndarray
+    seg_upper: np.ndarray
     seg_crit: np.ndarray
     objectives: np.ndarray
 
@@ -53,12 +72,13 @@ class PathBatch:
         seg_clear = np.full((len(paths), width - 1), np.nan)
         seg_clear[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = np.inf
         seg_crit = np.full((len(paths), width - 1, 2), np.nan)
-        return cls(points, counts, seg_clear, seg_crit, np.full((len(paths), 3), np.nan))
+        return cls(points, counts, seg_clear, seg_clear.copy(), seg_crit,
+                   np.full((len(paths), 3), np.nan))
 
     @classmethod
     def empty(cls, width: int = 2) -> "PathBatch":
         return cls(np.empty((0, width, 2)), np.empty(0, np.int64), np.empty((0, width - 1)),
-                   np.empty((0, width - 1, 2)), np.empty((0, 3)))
+                   np.empty((0, width - 1)), np.empty((0, width - 1, 2)), np.empty((0, 3)))
 
     def __len__(self) -> int:
         return len(self.counts)
@@ -67,27 +87,35 @@ class PathBatch:
     def width(self) -> int:
         return self.points.shape[1]
 
+    def _caches(self) -> list[np.ndarray]:
+        return [getattr(self, name) for name, _ in _SEGMENT_CACHES]
+
     def take(self, rows) -> "PathBatch":
         """Copy of the given rows (index array or boolean mask)."""
-        return PathBatch(self.points[rows], self.counts[rows], self.seg_clear[rows],
-                         self.seg_crit[rows], self.objectives[rows])
+        return PathBatch(self.points[rows], self.counts[rows],
+                         *(cache[rows] for cache in self._caches()), self.objectives[rows])
 
     def put(self, rows: np.ndarray, other: "PathBatch") -> None:
         """Overwrite ``rows`` with the rows of ``other`` (widening self if needed)."""
         if len(rows) == 0:
             return
         if other.width > self.width:
-            self._widen(other.width)
+            wider = self.padded_to(other.width)
+            self.points = wider.points
+            for name, _ in _SEGMENT_CACHES:
+                setattr(self, name, getattr(wider, name))
         other = other.padded_to(self.width)
         self.points[rows] = other.points
         self.counts[rows] = other.counts
-        self.seg_clear[rows] = other.seg_clear
-        self.seg_crit[rows] = other.seg_crit
+        self.put_segment_caches(rows, other)
         self.objectives[rows] = other.objectives
 
-    def _widen(self, width: int) -> None:
-        wider = self.padded_to(width)
-        self.points, self.seg_clear, self.seg_crit = wider.points, wider.seg_clear, wider.seg_crit
+    def put_segment_caches(self, rows: np.ndarray, other: "PathBatch") -> None:
+        """Copy the per-segment caches of ``other`` (same width, same paths) into ``rows``:
+        an operator that computed clearances or critical points of its parents hands them
+        back to the population this way."""
+        for mine, theirs in zip(self._caches(), other._caches()):
+            mine[rows] = theirs
 
     def padded_to(self, width: int) -> "PathBatch":
         """The same paths padded to ``width`` points (>= self.width)."""
@@ -96,17 +124,17 @@ class PathBatch:
             return self
         last = self.points[:, -1:, :]
         points = np.concatenate([self.points, np.repeat(last, extra, axis=1)], axis=1)
-        seg_clear = np.concatenate([self.seg_clear, np.full((len(self), extra), np.inf)], axis=1)
-        seg_crit = np.concatenate([self.seg_crit, np.full((len(self), extra, 2), np.nan)], axis=1)
-        return PathBatch(points, self.counts, seg_clear, seg_crit, self.objectives)
+        caches = [np.concatenate([cache, np.full((len(self), extra) + cache.shape[2:], fill)], axis=1)
+                  for cache, (_, fill) in zip(self._caches(), _SEGMENT_CACHES)]
+        return PathBatch(points, self.counts, *caches, self.objectives)
 
     def trimmed(self) -> "PathBatch":
         """Drop padding columns that no row needs."""
         width = max(int(self.counts.max()) if len(self) else 2, 2)
         if width == self.width:
             return self
-        return PathBatch(self.points[:, :width], self.counts, self.seg_clear[:, :width - 1],
-                         self.seg_crit[:, :width - 1], self.objectives)
+        return PathBatch(self.points[:, :width], self.counts,
+                         *(cache[:, :width - 1] for cache in self._caches()), self.objectives)
 
     def path(self, row: int) -> np.ndarray:
         """Row ``row`` as an (N, 2) array without padding."""
@@ -119,16 +147,17 @@ class PathBatch:
             return PathBatch.empty()
         width = max(b.width for b in batches)
         batches = [b.padded_to(width) for b in batches]
+        caches = [np.concatenate([b._caches()[k] for b in batches])
+                  for k in range(len(_SEGMENT_CACHES))]
         return PathBatch(np.concatenate([b.points for b in batches]),
-                         np.concatenate([b.counts for b in batches]),
-                         np.concatenate([b.seg_clear for b in batches]),
-                         np.concatenate([b.seg_crit for b in batches]),
+                         np.concatenate([b.counts for b in batches]), *caches,
                          np.concatenate([b.objectives for b in batches]))
 
 
 def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndarray | None = None,
            removed: np.ndarray | None = None, insert_after: np.ndarray | None = None,
-           insert_xy: np.ndarray | None = None) -> PathBatch:
+           insert_xy: np.ndarray | None = None, new_clear: np.ndarray | None = None,
+           insert_clear: np.ndarray | None = None) -> PathBatch:
     """Apply point edits to every row at once and return the edited batch.
 
     Args:
@@ -137,9 +166,15 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
         removed: (B, K) bool, points deleted.
         insert_after: (B, K) bool, a new point ``insert_xy[b, j]`` (B, K, 2) goes right after
             point j (after its move, if any; allowed even when point j is removed).
+        new_clear, insert_clear: optional (B, K) exact clearances of the moved / inserted
+            points where the caller knows them (NaN elsewhere); they cap the upper bounds of
+            the segments those points end.
 
-    Start and goal must be neither moved nor removed. Cached clearances survive for every
-    output segment whose endpoints are unmoved original points j and j + 1.
+    Start and goal must be neither moved nor removed. Cached values survive for every output
+    segment whose endpoints are unmoved original points j and j + 1; a segment whose
+    endpoints are point j (moved or not), the point inserted after j and point j + 1 (moved
+    or not) gets clearance bounds from segment j (module docstring); any other segment (one
+    that spans a removed point) starts with nothing cached.
     """
     B, K = batch.points.shape[:2]
     real = np.arange(K)[None, :] < batch.counts[:, None]
@@ -156,34 +191,92 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
     pos_point = end - per_j                                   # slot of point j (if kept)
     pos_insert = end - 1                                      # slot of its inserted point
     points = np.empty((B, width, 2))
-    origin = np.full((B, width), -1, np.int64)                # original index, -1 = new/moved
+    # key: 2j for (moved or not) point j, 2j + 1 for the point inserted after j, -1 = padding.
+    key = np.full((B, width), -1, np.int64)
+    fixed = np.zeros((B, width), bool)                        # an unmoved original point
+    point_clear = np.full((B, width), np.nan)                 # known clearance of the point
     rows = np.broadcast_to(np.arange(B)[:, None], (B, K))
-    points[rows[keep], pos_point[keep]] = src_points[keep]
-    origin[rows[keep], pos_point[keep]] = np.where(moved, -1, np.arange(K)[None, :])[keep]
+    double_j = np.broadcast_to(2 * np.arange(K)[None, :], (B, K))
+    slots = rows[keep], pos_point[keep]
+    points[slots] = src_points[keep]
+    key[slots] = double_j[keep]
+    fixed[slots] = ~moved[keep]
+    if new_clear is not None:
+        point_clear[slots] = np.where(moved, new_clear, np.nan)[keep]
     if insert_after.any():
-        points[rows[insert_after], pos_insert[insert_after]] = insert_xy[insert_after]
+        slots = rows[insert_after], pos_insert[insert_after]
+        points[slots] = insert_xy[insert_after]
+        key[slots] = double_j[insert_after] + 1
+        if insert_clear is not None:
+            point_clear[slots] = insert_clear[insert_after]
     # Pad with each row's last point.
     slot = np.arange(width)[None, :]
     pad = slot >= counts[:, None]
     last = points[np.arange(B), counts - 1]
     points = np.where(pad[..., None], last[:, None, :], points)
-    origin[pad] = -1
-    # Reuse cached clearance where both ends are unmoved consecutive originals.
-    left, right = origin[:, :-1], origin[:, 1:]
-    same = (left >= 0) & (right == left + 1)
-    src_seg = np.clip(left, 0, K - 2)
-    seg_clear = np.where(same, np.take_along_axis(batch.seg_clear, src_seg, axis=1), np.nan)
+    key[pad] = -1
+    seg_clear, seg_upper, seg_crit = _derive_segment_caches(batch, points, key, fixed, point_clear)
     seg_clear[slot[:, :-1] >= counts[:, None] - 1] = np.inf
-    seg_crit = np.where(same[..., None],
-                        np.take_along_axis(batch.seg_crit, src_seg[..., None], axis=1), np.nan)
-    return PathBatch(points, counts, seg_clear, seg_crit, np.full((B, 3), np.nan))
+    seg_upper[slot[:, :-1] >= counts[:, None] - 1] = np.inf
+    return PathBatch(points, counts, seg_clear, seg_upper, seg_crit, np.full((B, 3), np.nan))
 
 
-def evaluate(world: World, batch: PathBatch) -> np.ndarray:
-    """Fill the clearance cache and objectives of every row; return feasibility (B,) bool.
+def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray,
+                           fixed: np.ndarray, point_clear: np.ndarray):
+    """seg_clear, seg_upper, seg_crit of spliced ``points`` (B, W, 2) from the parents' caches.
 
-    Only segments with an unknown (NaN) clearance are queried, in one vectorised call each
-    for feasibility and clearance. Infeasible rows get NaN objectives.
+    key (B, W): 2j / 2j + 1 / -1 as in :func:`splice`; fixed (B, W): unmoved original point;
+    point_clear (B, W): known clearance of new points (NaN = unknown).
+    """
+    K = batch.width
+    left, right = key[:, :-1], key[:, 1:]
+    source = np.clip(left // 2, 0, K - 2)                     # the original segment j
+    unchanged = (left >= 0) & (left % 2 == 0) & (right == left + 2) & fixed[:, :-1] & fixed[:, 1:]
+    derived = ((left >= 0) & (right > left) & (right <= 2 * source + 2) & ~unchanged
+               & (left // 2 < (batch.counts - 1)[:, None]))
+    old_clear = np.take_along_axis(batch.seg_clear, source, axis=1)
+    old_upper = np.take_along_axis(batch.seg_upper, source, axis=1)
+    seg_crit = np.where(unchanged[..., None],
+                        np.take_along_axis(batch.seg_crit, source[..., None], axis=1), np.nan)
+    seg_clear = np.where(unchanged, old_clear, np.nan)
+    seg_upper = np.where(unchanged, old_upper, np.nan)
+    if derived.any():
+        b, j = np.nonzero(derived)
+        s = source[b, j]
+        a0, a1 = batch.points[b, s], batch.points[b, s + 1]   # the original segment
+        p0, p1 = points[b, j], points[b, j + 1]                # the new one
+        away = np.maximum(_point_segment_distance(p0, a0, a1), _point_segment_distance(p1, a0, a1))
+        lower = old_clear[b, j] - away
+        # Both ends are original points (at least one moved): the new segment is the old one
+        # with its ends displaced, so clearance rises by at most the larger displacement.
+        ends = (left[b, j] % 2 == 0) & (right[b, j] == left[b, j] + 2)
+        shift = np.maximum(np.linalg.norm(p0 - a0, axis=1), np.linalg.norm(p1 - a1, axis=1))
+        upper = np.where(ends, old_upper[b, j] + shift, np.inf)
+        upper = np.fmin(upper, np.fmin(point_clear[b, j], point_clear[b, j + 1]))
+        # Positive lower bound = certainly feasible; zero-length segments are never accepted.
+        ok = (lower > 0) & (p0 != p1).any(axis=1)
+        seg_clear[b[ok], j[ok]] = lower[ok]
+        seg_upper[b[ok], j[ok]] = np.maximum(upper[ok], lower[ok])
+    return seg_clear, seg_upper, seg_crit
+
+
+def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of each point p[i] to the segment a[i]→b[i]; all (N, 2) -> (N,)."""
+    ab = b - a
+    denom = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+
+
+def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np.ndarray:
+    """Fill the clearance caches and objectives of every row; return feasibility (B,) bool.
+
+    Segments with nothing cached get one vectorised feasibility + clearance query; segments
+    holding bounds with a positive lower bound are already known to be free. Length and
+    smoothness are exact. With ``exact_safety`` the safety objective is made exact by
+    :func:`settle_safety`; without, rows whose minimum clearance is not yet pinned down get
+    the pessimistic safety −min(lower bounds) until ``settle_safety`` runs. Infeasible rows
+    get NaN objectives.
     """
     unknown = np.isnan(batch.seg_clear)
     if unknown.any():
@@ -192,10 +285,52 @@ def evaluate(world: World, batch: PathBatch) -> np.ndarray:
         # A zero-length segment has no heading; such a child is discarded like a colliding one.
         free, clear = world.segments_free_clearance(a_pts, b_pts)
         free &= (a_pts != b_pts).any(axis=1)
-        batch.seg_clear[b, j] = np.where(free, clear, INFEASIBLE)
+        batch.seg_clear[b, j] = batch.seg_upper[b, j] = np.where(free, clear, INFEASIBLE)
     feasible = ~(batch.seg_clear < 0).any(axis=1)
     length, smooth = batch_length_smoothness(batch.points, batch.counts)
-    safety = -batch.seg_clear.min(axis=1)
-    batch.objectives = np.column_stack([length, safety, smooth])
+    batch.objectives = np.column_stack([length, -batch.seg_clear.min(axis=1), smooth])
     batch.objectives[~feasible] = np.nan
+    if exact_safety:
+        settle_safety(world, batch)
     return feasible
+
+
+def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None = None,
+                  rounds: int = 3) -> None:
+    """Make the safety objective of the evaluated feasible rows exact, in place.
+
+    A row's minimum clearance lies between the least lower bound and the least upper bound
+    ``ceiling`` of its segments, and only segments whose lower bound is below ``ceiling`` can
+    hold it ("loose" segments). Rows that some row of ``dominators`` (M, 3) objectives
+    dominates even with the best safety they could have (−ceiling) are dropped: they cannot
+    enter a Pareto set that contains their dominator, whatever their exact clearance, and keep
+    the pessimistic safety −min(lower bounds) and their bounds. For the others, each of the
+    first ``rounds`` rounds queries only the loose segment with the lowest lower bound of each
+    row (the likeliest minimum: its exact value lowers the ceiling, so the dominance test gets
+    sharper and fewer segments stay loose); then all remaining loose segments are queried.
+    """
+    feasible = ~np.isnan(batch.objectives).any(axis=1)
+    for round_ in range(rounds + 1):
+        ceiling = batch.seg_upper.min(axis=1)
+        loose = ((batch.seg_upper > batch.seg_clear) & (batch.seg_clear < ceiling[:, None])
+                 & feasible[:, None])
+        open_rows = np.nonzero(loose.any(axis=1))[0]
+        if len(open_rows) == 0:
+            return
+        if dominators is not None and len(dominators):
+            best_case = batch.objectives[open_rows].copy()
+            best_case[:, 1] = -ceiling[open_rows]
+            beaten = dominated_by(best_case, dominators)
+            feasible[open_rows[beaten]] = False        # settled as far as it matters
+            open_rows = open_rows[~beaten]
+            if len(open_rows) == 0:
+                return
+        if round_ < rounds:
+            lowest = np.where(loose[open_rows], batch.seg_clear[open_rows], np.inf).argmin(axis=1)
+            b, j = open_rows, lowest
+        else:
+            b, j = np.nonzero(loose[open_rows])
+            b = open_rows[b]
+        batch.seg_clear[b, j] = batch.seg_upper[b, j] = world.segment_clearance(
+            batch.points[b, j], batch.points[b, j + 1])
+        batch.objectives[open_rows, 1] = -batch.seg_clear[open_rows].min(axis=1)

@@ -89,10 +89,15 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     a = parents.points[rows, segs]
     b = parents.points[rows, segs + 1]
     critical = parents.seg_crit[rows, segs]
-    unknown = np.isnan(critical[:, 0])
+    # The move needs each segment's exact clearance: the query that finds the critical point
+    # gives it, for segments that only had bounds.
+    unknown = np.isnan(critical[:, 0]) | (parents.seg_upper[rows, segs] > parents.seg_clear[rows, segs])
     if unknown.any():
-        critical[unknown] = world.critical_points(a[unknown], b[unknown])
+        critical[unknown], exact = world.critical_points(a[unknown], b[unknown])
         parents.seg_crit[rows[unknown], segs[unknown]] = critical[unknown]
+        feasible = parents.seg_clear[rows[unknown], segs[unknown]] >= 0
+        r, c = rows[unknown][feasible], segs[unknown][feasible]
+        parents.seg_clear[r, c] = parents.seg_upper[r, c] = exact[feasible]
     centres, clear = grid.neighbour_centres(critical)
     best = np.argmax(clear, axis=1)
     pick = np.arange(len(best))
@@ -114,7 +119,13 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
         new_xy[rows[sel], col[sel]] = target[sel]
     insert_after[rows[inside], segs[inside]] = True
     insert_xy[rows[inside], segs[inside]] = target[inside]
-    return splice(parents, moved=moved, new_xy=new_xy, insert_after=insert_after, insert_xy=insert_xy)
+    new_clear = np.full((B, K), np.nan)
+    insert_clear = np.full((B, K), np.nan)
+    for sel, col, out in ((move_a, segs, new_clear), (move_b, segs + 1, new_clear),
+                          (inside, segs, insert_clear)):
+        out[rows[sel], col[sel]] = clear[pick, best][sel]
+    return splice(parents, moved=moved, new_xy=new_xy, insert_after=insert_after,
+                  insert_xy=insert_xy, new_clear=new_clear, insert_clear=insert_clear)
 
 
 def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> PathBatch:
@@ -239,8 +250,9 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
             if len(exact):
                 free = world.is_free(cand[exact])
                 sub = exact[free]
-                free[free] = (world.segments_free(before[sub], cand[sub])
-                              & world.segments_free(cand[sub], after[sub]))
+                both = world.segments_free(np.concatenate([before[sub], cand[sub]]),
+                                           np.concatenate([cand[sub], after[sub]]))
+                free[free] = both[:len(sub)] & both[len(sub):]
                 ok[~ok] = free
             pending = pending[~ok]
             if len(pending) == 0:

@@ -15,6 +15,21 @@ def nondominated_mask(objectives: np.ndarray) -> np.ndarray:
     return np.asarray(moocore.is_nondominated(objectives, keep_weakly=False), dtype=bool)
 
 
+def dominated_by(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Whether some row of ``reference`` (M, k) dominates each row of ``points`` (N, k)
+    (all objectives minimised: <= in all, < in at least one), (N,) bool."""
+    if len(points) == 0 or len(reference) == 0:
+        return np.zeros(len(points), bool)
+    # One (N, M) comparison per objective: much cheaper than reducing an (N, M, k) array.
+    no_worse = np.ones((len(points), len(reference)), bool)
+    better = np.zeros_like(no_worse)
+    for k in range(points.shape[1]):
+        p, r = points[:, k, None], reference[None, :, k]
+        no_worse &= r <= p
+        better |= r < p
+    return (no_worse & better).any(axis=1)
+
+
 def best_compromise(objectives: np.ndarray) -> int:
     """Paper §5: index of the point nearest (Euclidean) to the ideal point after normalising
     each objective to [0, 1] over the set (an objective constant over the set counts 0).

@@ -199,10 +199,13 @@ class World:
         """
         return shapely.distance(self.boundary, _segments(a, b))
 
-    def critical_points(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """The point of each segment a[i]→b[i] closest to the free-space boundary (§4.2), (N, 2)."""
+    def critical_points(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The point of each segment a[i]→b[i] closest to the free-space boundary (§4.2), and
+        that distance (the segment's clearance). Returns ((N, 2), (N,) float64)."""
         lines = shapely.shortest_line(_segments(a, b), self.boundary)
-        return shapely.get_coordinates(shapely.get_point(lines, 0)).reshape(-1, 2)
+        ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)   # [on the segment, on the boundary]
+        gap = ends[:, 1] - ends[:, 0]
+        return ends[:, 0], np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
 
     def check_endpoints(self, start, goal) -> tuple[np.ndarray, np.ndarray]:
         """Validate start and goal; return them as float64 arrays of shape (2,).
