@@ -245,12 +245,12 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
         s = source[b, j]
         a0, a1 = batch.points[b, s], batch.points[b, s + 1]   # the original segment
         p0, p1 = points[b, j], points[b, j + 1]                # the new one
-        away = np.maximum(_point_segment_distance(p0, a0, a1), _point_segment_distance(p1, a0, a1))
+        away = _point_segment_distance(np.stack([p0, p1]), a0, a1).max(axis=0)
         lower = old_clear[b, j] - away
         # Both ends are original points (at least one moved): the new segment is the old one
         # with its ends displaced, so clearance rises by at most the larger displacement.
         ends = (left[b, j] % 2 == 0) & (right[b, j] == left[b, j] + 2)
-        shift = np.maximum(np.linalg.norm(p0 - a0, axis=1), np.linalg.norm(p1 - a1, axis=1))
+        shift = np.maximum(np.hypot(*(p0 - a0).T), np.hypot(*(p1 - a1).T))
         upper = np.where(ends, old_upper[b, j] + shift, np.inf)
         upper = np.fmin(upper, np.fmin(point_clear[b, j], point_clear[b, j + 1]))
         # Positive lower bound = certainly feasible; zero-length segments are never accepted.
@@ -261,11 +261,13 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
 
 
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance of each point p[i] to the segment a[i]→b[i]; all (N, 2) -> (N,)."""
-    ab = b - a
-    denom = np.einsum("ij,ij->i", ab, ab)
-    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
-    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+    """Distance of points p[..., i, :] to the segments a[i]→b[i]: p (..., N, 2), a and b
+    (N, 2) -> (..., N)."""
+    abx, aby = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    apx, apy = p[..., 0] - a[:, 0], p[..., 1] - a[:, 1]
+    denom = abx * abx + aby * aby
+    t = np.clip((apx * abx + apy * aby) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+    return np.hypot(apx - t * abx, apy - t * aby)
 
 
 def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np.ndarray:

@@ -72,9 +72,14 @@ def batch_length_smoothness(points: np.ndarray, counts: np.ndarray) -> tuple[np.
     Returns:
         length (B,) map units, smoothness (B,) degrees.
     """
-    steps = np.diff(points, axis=1)                       # (B, K-1, 2)
-    length = np.sqrt((steps * steps).sum(axis=2)).sum(axis=1)
-    angles = _angle_between(steps[:, :-1], steps[:, 1:])  # (B, K-2), padding gives 0
+    # x and y as separate (B, K-1) arrays: reductions over a trailing axis of length 2 are slow.
+    dx, dy = np.diff(points[..., 0], axis=1), np.diff(points[..., 1], axis=1)
+    length = np.hypot(dx, dy).sum(axis=1)
+    cross = dx[:, :-1] * dy[:, 1:] - dy[:, :-1] * dx[:, 1:]
+    dot = dx[:, :-1] * dx[:, 1:] + dy[:, :-1] * dy[:, 1:]
+    angles = np.degrees(np.arctan2(np.abs(cross), dot))   # (B, K-2); padding gives 0
+    zero = (dx == 0) & (dy == 0)
+    angles[zero[:, :-1] | zero[:, 1:]] = 0.0              # as _angle_between
     n_rotation = counts - 2
     total = angles.sum(axis=1)
     smooth = np.divide(total, n_rotation, out=np.zeros_like(total), where=n_rotation > 0)
