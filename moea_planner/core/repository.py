@@ -75,15 +75,20 @@ class Repository:
     def _crowded_removals(self, cells: np.ndarray, excess: int, rng: np.random.Generator) -> np.ndarray:
         """Indices of ``excess`` members removed one at a time by the crowding roulette."""
         cell_ids, inverse, counts = np.unique(cells, return_inverse=True, return_counts=True)
+        # Members grouped by cell: cell c holds order[first[c] : first[c] + counts[c]]; a removed
+        # member is swapped with its cell's last one, so the live members stay contiguous.
         order = np.argsort(inverse, kind="stable")
-        members_of = [list(part) for part in np.split(order, np.cumsum(counts)[:-1])]
-        counts = counts.astype(float)
+        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        counts = counts.astype(np.int64)
         removed = np.empty(excess, np.int64)
         for k in range(excess):
-            fitness = counts * counts
-            cell = int(np.searchsorted(np.cumsum(fitness), rng.random() * fitness.sum(), side="right"))
+            fitness = (counts * counts).astype(float)
+            cumulative = np.cumsum(fitness)
+            cell = int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right"))
             cell = min(cell, len(counts) - 1)
-            bucket = members_of[cell]
-            removed[k] = bucket.pop(int(rng.random() * len(bucket)))
+            slot = first[cell] + int(rng.random() * counts[cell])
+            last = first[cell] + counts[cell] - 1
+            removed[k] = order[slot]
+            order[slot] = order[last]
             counts[cell] -= 1
         return removed

@@ -94,17 +94,23 @@ def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     def compute():
         verts, prevs, nexts = _reflex_vertices(world)
         n = len(verts)
+        # Per vertex, the offsets to its two boundary neighbours as 1-D component arrays: the
+        # tangency test of a pair then needs only scalar gathers (the pairs are numerous).
+        px, py = (prevs - verts).T
+        nx, ny = (nexts - verts).T
         edges_i, edges_j = [], []
         # Vertex pairs in blocks of rows so memory stays bounded (~2 M pairs at a time) on
         # maps with thousands of vertices (occupancy grids).
         rows_per_block = max(1, _PAIRS_PER_BLOCK // max(n, 1))
         for first in range(0, n, rows_per_block):
             block = np.arange(first, min(n, first + rows_per_block))
-            upper = np.arange(n)[None, :] > block[:, None]
-            bi, j = np.nonzero(upper)
+            bi, j = np.nonzero(np.arange(n)[None, :] > block[:, None])
             i = block[bi]
-            keep = (_tangent(verts[i], verts[j], prevs[i], nexts[i])
-                    & _tangent(verts[j], verts[i], prevs[j], nexts[j]))
+            dx = verts[j, 0] - verts[i, 0]
+            dy = verts[j, 1] - verts[i, 1]
+            # As _tangent at both ends (reversing the direction flips both sides at j).
+            keep = (((dx * py[i] - dy * px[i]) * (dx * ny[i] - dy * nx[i]) >= 0)
+                    & ((dx * py[j] - dy * px[j]) * (dx * ny[j] - dy * nx[j]) >= 0))
             i, j = i[keep], j[keep]
             visible = world.segments_free(verts[i], verts[j])
             edges_i.append(i[visible])
