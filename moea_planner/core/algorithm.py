@@ -117,7 +117,7 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
             parents = pop.take(rows)
             children = _apply(name, world, parents, rng, config, grid)
             if name == "safety":  # keep the critical points and clearances it computed
-                pop.put_segment_caches(rows, parents)
+                pop.segments[rows] = parents.segments
             ok = evaluate(world, children, exact_safety=False)   # settled below
             evaluations += len(rows)
             good = np.nonzero(ok)[0]

@@ -36,29 +36,45 @@ from .world import World
 #: seg_clear / seg_upper marker of a segment that enters an obstacle or leaves the border.
 INFEASIBLE = -1.0
 
-#: Per-segment cache arrays of a PathBatch and the value their padding columns hold.
-_SEGMENT_CACHES = (("seg_clear", np.inf), ("seg_upper", np.inf), ("seg_crit", np.nan))
+#: Layout of the per-segment cache: [clearance or lower bound, upper bound, critical x, y].
+_UNKNOWN = np.array([np.nan, np.nan, np.nan, np.nan])
+_PADDING = np.array([np.inf, np.inf, np.nan, np.nan])
 
 
 @dataclass
 class PathBatch:
     """B paths padded to K points. See the module docstring for the layout.
 
+    The three per-segment caches live in one (B, K-1, 4) array ``segments`` so that editing,
+    copying and padding touch one array; ``seg_clear``, ``seg_upper`` and ``seg_crit`` are
+    writable views of it.
+
     Attributes:
         points: (B, K, 2) float64, map units.
         counts: (B,) int64, real points per row (>= 2).
-        seg_clear: (B, K-1) float64 segment clearance (or lower bound) cache.
-        seg_upper: (B, K-1) float64 upper bound of the segment clearance.
-        seg_crit: (B, K-1, 2) float64 critical-point cache.
+        segments: (B, K-1, 4) float64 per-segment cache.
         objectives: (B, 3) float64 (length, safety, smoothness); NaN until evaluated.
     """
 
     points: np.ndarray
     counts: np.ndarray
-    seg_clear: np.ndarray
-    seg_upper: np.ndarray
-    seg_crit: np.ndarray
+    segments: np.ndarray
     objectives: np.ndarray
+
+    @property
+    def seg_clear(self) -> np.ndarray:
+        """(B, K-1) segment clearance, or a lower bound of it (view)."""
+        return self.segments[..., 0]
+
+    @property
+    def seg_upper(self) -> np.ndarray:
+        """(B, K-1) upper bound of the segment clearance (view)."""
+        return self.segments[..., 1]
+
+    @property
+    def seg_crit(self) -> np.ndarray:
+        """(B, K-1, 2) critical point of each segment (view)."""
+        return self.segments[..., 2:]
 
     @classmethod
     def from_paths(cls, paths: list[np.ndarray]) -> "PathBatch":
@@ -69,16 +85,14 @@ class PathBatch:
         for row, path in enumerate(paths):
             points[row, :len(path)] = path
             points[row, len(path):] = path[-1]
-        seg_clear = np.full((len(paths), width - 1), np.nan)
-        seg_clear[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = np.inf
-        seg_crit = np.full((len(paths), width - 1, 2), np.nan)
-        return cls(points, counts, seg_clear, seg_clear.copy(), seg_crit,
-                   np.full((len(paths), 3), np.nan))
+        segments = np.tile(_UNKNOWN, (len(paths), width - 1, 1))
+        segments[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = _PADDING
+        return cls(points, counts, segments, np.full((len(paths), 3), np.nan))
 
     @classmethod
     def empty(cls, width: int = 2) -> "PathBatch":
-        return cls(np.empty((0, width, 2)), np.empty(0, np.int64), np.empty((0, width - 1)),
-                   np.empty((0, width - 1)), np.empty((0, width - 1, 2)), np.empty((0, 3)))
+        return cls(np.empty((0, width, 2)), np.empty(0, np.int64), np.empty((0, width - 1, 4)),
+                   np.empty((0, 3)))
 
     def __len__(self) -> int:
         return len(self.counts)
@@ -87,13 +101,10 @@ class PathBatch:
     def width(self) -> int:
         return self.points.shape[1]
 
-    def _caches(self) -> list[np.ndarray]:
-        return [getattr(self, name) for name, _ in _SEGMENT_CACHES]
-
     def take(self, rows) -> "PathBatch":
         """Copy of the given rows (index array or boolean mask)."""
-        return PathBatch(self.points[rows], self.counts[rows],
-                         *(cache[rows] for cache in self._caches()), self.objectives[rows])
+        return PathBatch(self.points[rows], self.counts[rows], self.segments[rows],
+                         self.objectives[rows])
 
     def put(self, rows: np.ndarray, other: "PathBatch") -> None:
         """Overwrite ``rows`` with the rows of ``other`` (widening self if needed)."""
@@ -101,21 +112,12 @@ class PathBatch:
             return
         if other.width > self.width:
             wider = self.padded_to(other.width)
-            self.points = wider.points
-            for name, _ in _SEGMENT_CACHES:
-                setattr(self, name, getattr(wider, name))
+            self.points, self.segments = wider.points, wider.segments
         other = other.padded_to(self.width)
         self.points[rows] = other.points
         self.counts[rows] = other.counts
-        self.put_segment_caches(rows, other)
+        self.segments[rows] = other.segments
         self.objectives[rows] = other.objectives
-
-    def put_segment_caches(self, rows: np.ndarray, other: "PathBatch") -> None:
-        """Copy the per-segment caches of ``other`` (same width, same paths) into ``rows``:
-        an operator that computed clearances or critical points of its parents hands them
-        back to the population this way."""
-        for mine, theirs in zip(self._caches(), other._caches()):
-            mine[rows] = theirs
 
     def padded_to(self, width: int) -> "PathBatch":
         """The same paths padded to ``width`` points (>= self.width)."""
@@ -124,17 +126,16 @@ class PathBatch:
             return self
         last = self.points[:, -1:, :]
         points = np.concatenate([self.points, np.repeat(last, extra, axis=1)], axis=1)
-        caches = [np.concatenate([cache, np.full((len(self), extra) + cache.shape[2:], fill)], axis=1)
-                  for cache, (_, fill) in zip(self._caches(), _SEGMENT_CACHES)]
-        return PathBatch(points, self.counts, *caches, self.objectives)
+        segments = np.concatenate([self.segments, np.tile(_PADDING, (len(self), extra, 1))], axis=1)
+        return PathBatch(points, self.counts, segments, self.objectives)
 
     def trimmed(self) -> "PathBatch":
         """Drop padding columns that no row needs."""
         width = max(int(self.counts.max()) if len(self) else 2, 2)
         if width == self.width:
             return self
-        return PathBatch(self.points[:, :width], self.counts,
-                         *(cache[:, :width - 1] for cache in self._caches()), self.objectives)
+        return PathBatch(self.points[:, :width], self.counts, self.segments[:, :width - 1],
+                         self.objectives)
 
     def path(self, row: int) -> np.ndarray:
         """Row ``row`` as an (N, 2) array without padding."""
@@ -147,10 +148,9 @@ class PathBatch:
             return PathBatch.empty()
         width = max(b.width for b in batches)
         batches = [b.padded_to(width) for b in batches]
-        caches = [np.concatenate([b._caches()[k] for b in batches])
-                  for k in range(len(_SEGMENT_CACHES))]
         return PathBatch(np.concatenate([b.points for b in batches]),
-                         np.concatenate([b.counts for b in batches]), *caches,
+                         np.concatenate([b.counts for b in batches]),
+                         np.concatenate([b.segments for b in batches]),
                          np.concatenate([b.objectives for b in batches]))
 
 
@@ -215,15 +215,14 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
     last = points[np.arange(B), counts - 1]
     points = np.where(pad[..., None], last[:, None, :], points)
     key[pad] = -1
-    seg_clear, seg_upper, seg_crit = _derive_segment_caches(batch, points, key, fixed, point_clear)
-    seg_clear[slot[:, :-1] >= counts[:, None] - 1] = np.inf
-    seg_upper[slot[:, :-1] >= counts[:, None] - 1] = np.inf
-    return PathBatch(points, counts, seg_clear, seg_upper, seg_crit, np.full((B, 3), np.nan))
+    segments = _derive_segment_caches(batch, points, key, fixed, point_clear)
+    segments[slot[:, :-1] >= counts[:, None] - 1] = _PADDING
+    return PathBatch(points, counts, segments, np.full((B, 3), np.nan))
 
 
 def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray,
-                           fixed: np.ndarray, point_clear: np.ndarray):
-    """seg_clear, seg_upper, seg_crit of spliced ``points`` (B, W, 2) from the parents' caches.
+                           fixed: np.ndarray, point_clear: np.ndarray) -> np.ndarray:
+    """The (B, W-1, 4) segment cache of spliced ``points`` (B, W, 2) from the parents' caches.
 
     key (B, W): 2j / 2j + 1 / -1 as in :func:`splice`; fixed (B, W): unmoved original point;
     point_clear (B, W): known clearance of new points (NaN = unknown).
@@ -234,30 +233,26 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
     unchanged = (left >= 0) & (left % 2 == 0) & (right == left + 2) & fixed[:, :-1] & fixed[:, 1:]
     derived = ((left >= 0) & (right > left) & (right <= 2 * source + 2) & ~unchanged
                & (left // 2 < (batch.counts - 1)[:, None]))
-    old_clear = np.take_along_axis(batch.seg_clear, source, axis=1)
-    old_upper = np.take_along_axis(batch.seg_upper, source, axis=1)
-    seg_crit = np.where(unchanged[..., None],
-                        np.take_along_axis(batch.seg_crit, source[..., None], axis=1), np.nan)
-    seg_clear = np.where(unchanged, old_clear, np.nan)
-    seg_upper = np.where(unchanged, old_upper, np.nan)
+    old = np.take_along_axis(batch.segments, source[..., None], axis=1)   # (B, W-1, 4)
+    segments = np.where(unchanged[..., None], old, _UNKNOWN)
     if derived.any():
         b, j = np.nonzero(derived)
         s = source[b, j]
         a0, a1 = batch.points[b, s], batch.points[b, s + 1]   # the original segment
         p0, p1 = points[b, j], points[b, j + 1]                # the new one
         away = _point_segment_distance(np.stack([p0, p1]), a0, a1).max(axis=0)
-        lower = old_clear[b, j] - away
+        lower = old[b, j, 0] - away
         # Both ends are original points (at least one moved): the new segment is the old one
         # with its ends displaced, so clearance rises by at most the larger displacement.
         ends = (left[b, j] % 2 == 0) & (right[b, j] == left[b, j] + 2)
         shift = np.maximum(np.hypot(*(p0 - a0).T), np.hypot(*(p1 - a1).T))
-        upper = np.where(ends, old_upper[b, j] + shift, np.inf)
+        upper = np.where(ends, old[b, j, 1] + shift, np.inf)
         upper = np.fmin(upper, np.fmin(point_clear[b, j], point_clear[b, j + 1]))
         # Positive lower bound = certainly feasible; zero-length segments are never accepted.
         ok = (lower > 0) & (p0 != p1).any(axis=1)
-        seg_clear[b[ok], j[ok]] = lower[ok]
-        seg_upper[b[ok], j[ok]] = np.maximum(upper[ok], lower[ok])
-    return seg_clear, seg_upper, seg_crit
+        segments[b[ok], j[ok], 0] = lower[ok]
+        segments[b[ok], j[ok], 1] = np.maximum(upper[ok], lower[ok])
+    return segments
 
 
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
