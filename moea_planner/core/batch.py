@@ -233,7 +233,7 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
     unchanged = (left >= 0) & (left % 2 == 0) & (right == left + 2) & fixed[:, :-1] & fixed[:, 1:]
     derived = ((left >= 0) & (right > left) & (right <= 2 * source + 2) & ~unchanged
                & (left // 2 < (batch.counts - 1)[:, None]))
-    old = np.take_along_axis(batch.segments, source[..., None], axis=1)   # (B, W-1, 4)
+    old = batch.segments[np.arange(len(source))[:, None], source]         # (B, W-1, 4)
     segments = np.where(unchanged[..., None], old, _UNKNOWN)
     if derived.any():
         b, j = np.nonzero(derived)
