@@ -132,11 +132,13 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
             break
         # Exact safety for every candidate that could enter REP; the others are dominated by
         # a member of REP whatever their clearance and drop out of the update anyway.
-        newpop = PathBatch.concat(newpop)
-        for batch in (pop, newpop):
-            settle_safety(world, batch, rep.members.objectives)
-        pop_ok = ~np.isnan(pop.objectives).any(axis=1)
-        rep.update(PathBatch.concat([pop.take(np.nonzero(pop_ok)[0]), newpop]), rng)
+        pop_ok = np.nonzero(~np.isnan(pop.objectives).any(axis=1))[0]
+        candidates = PathBatch.concat([pop.take(pop_ok)] + newpop)
+        settle_safety(world, candidates, rep.members.objectives)
+        # POP's rows stay in POP: keep what settling learnt about them.
+        pop.segments[pop_ok] = candidates.segments[:len(pop_ok), :pop.width - 1]
+        pop.objectives[pop_ok] = candidates.objectives[:len(pop_ok)]
+        rep.update(candidates, rng)
         pop = pop.trimmed()
         generation += 1
         if progress is not None:
