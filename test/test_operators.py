@@ -234,3 +234,33 @@ def test_settle_safety_skips_rows_a_dominator_beats_at_their_best(monkeypatch):
     # A dominator less safe than the exact value (-1) cannot rule the row out: settled exactly.
     settle_safety(world, batch, np.array([[length - 1, -0.9, smooth - 1]]))
     assert sum(calls) >= 1 and batch.objectives[0, 1] == pytest.approx(-exact.min(), rel=1e-12)
+
+
+@pytest.mark.parametrize("edit", ["move", "remove"])
+def test_splice_fast_paths_equal_the_general_splice(edit):
+    """splice's move-only and remove-only paths must give exactly what the general one gives."""
+    from moea_planner.core.batch import _splice
+
+    rng = np.random.default_rng(11)
+    paths = [rng.uniform(0, 10, (n, 2)) for n in rng.integers(2, 9, 30)]
+    batch = PathBatch.from_paths(paths)
+    real = np.arange(batch.width - 1)[None, :] < (batch.counts - 1)[:, None]
+    values = rng.uniform(0.5, 3.0, batch.seg_clear.shape)
+    batch.seg_clear[real] = values[real]
+    batch.seg_upper[real] = values[real] + rng.uniform(0, 1, values.shape)[real]
+    batch.seg_crit[real] = rng.uniform(0, 10, batch.seg_crit.shape)[real]
+    interior = ((np.arange(batch.width)[None, :] >= 1)
+                & (np.arange(batch.width)[None, :] < (batch.counts - 1)[:, None]))
+    mask = interior & (rng.random(interior.shape) < 0.4)
+    if edit == "move":
+        new_xy = batch.points + rng.normal(0, 1.0, batch.points.shape)   # some bounds fail
+        new_clear = np.where(rng.random(mask.shape) < 0.5, rng.uniform(0, 4, mask.shape), np.nan)
+        fast = splice(batch, moved=mask, new_xy=new_xy, new_clear=new_clear)
+        general = _splice(batch, mask, new_xy, None, None, None, new_clear, None)
+    else:
+        fast = splice(batch, removed=mask)
+        general = _splice(batch, None, None, mask, None, None, None, None)
+    assert np.array_equal(fast.counts, general.counts)
+    assert np.array_equal(fast.points, general.points)
+    assert np.array_equal(fast.segments, general.segments, equal_nan=True)
+    assert (~np.isnan(fast.seg_clear)).sum() > 0 and np.isnan(fast.seg_clear).sum() > 0

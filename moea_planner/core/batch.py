@@ -176,6 +176,57 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
     or not) gets clearance bounds from segment j (module docstring); any other segment (one
     that spans a removed point) starts with nothing cached.
     """
+    if removed is None and insert_after is None:
+        return _move(batch, moved, new_xy, new_clear)
+    if moved is None and insert_after is None:
+        return _remove(batch, removed)
+    return _splice(batch, moved, new_xy, removed, insert_after, insert_xy, new_clear, insert_clear)
+
+
+def _move(batch: PathBatch, moved, new_xy, new_clear) -> PathBatch:
+    """splice with moves only (mutation, position update): no point changes its index, so
+    segment j derives from parent segment j whenever one of its ends moved."""
+    B, K = batch.points.shape[:2]
+    moved = moved & (np.arange(K)[None, :] < batch.counts[:, None])
+    points = np.where(moved[..., None], new_xy, batch.points)
+    segments = batch.segments.copy()
+    b, j = np.nonzero(moved[:, :-1] | moved[:, 1:])
+    if len(b):
+        point_clear = None
+        if new_clear is not None:
+            point_clear = np.where(moved, new_clear, np.nan)
+            point_clear = np.fmin(point_clear[b, j], point_clear[b, j + 1])
+        segments[b, j] = _derived_bounds(batch, b, j, points[b, j], points[b, j + 1],
+                                         np.ones(len(b), bool), point_clear)
+    return PathBatch(points, batch.counts.copy(), segments, np.full((B, 3), np.nan))
+
+
+def _remove(batch: PathBatch, removed) -> PathBatch:
+    """splice with removals only (shortest, shortness): kept points close ranks; a segment
+    between points that were consecutive keeps its cache, one spanning a removed point has
+    nothing cached."""
+    B, K = batch.points.shape[:2]
+    keep = (np.arange(K)[None, :] < batch.counts[:, None]) & ~removed
+    counts = keep.sum(axis=1)
+    width = max(int(counts.max()), 2)
+    rank = np.cumsum(keep, axis=1) - 1
+    rows, cols = np.nonzero(keep)
+    origin = np.full((B, width), K, np.int64)              # K = padding
+    origin[rows, rank[rows, cols]] = cols
+    pad = origin == K
+    origin[pad] = np.broadcast_to((batch.counts - 1)[:, None], (B, width))[pad]
+    row_index = np.arange(B)[:, None]
+    points = batch.points[row_index, origin]
+    left, right = origin[:, :-1], origin[:, 1:]
+    segments = np.where((right == left + 1)[..., None],
+                        batch.segments[row_index, np.minimum(left, K - 2)], _UNKNOWN)
+    segments[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = _PADDING
+    return PathBatch(points, counts, segments, np.full((B, 3), np.nan))
+
+
+def _splice(batch: PathBatch, moved, new_xy, removed, insert_after, insert_xy, new_clear,
+            insert_clear) -> PathBatch:
+    """splice in general (moves, removals and insertions together)."""
     B, K = batch.points.shape[:2]
     real = np.arange(K)[None, :] < batch.counts[:, None]
     moved = np.zeros((B, K), bool) if moved is None else moved & real
@@ -237,22 +288,34 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
     segments = np.where(unchanged[..., None], old, _UNKNOWN)
     if derived.any():
         b, j = np.nonzero(derived)
-        s = source[b, j]
-        a0, a1 = batch.points[b, s], batch.points[b, s + 1]   # the original segment
-        p0, p1 = points[b, j], points[b, j + 1]                # the new one
-        away = _point_segment_distance(np.stack([p0, p1]), a0, a1).max(axis=0)
-        lower = old[b, j, 0] - away
-        # Both ends are original points (at least one moved): the new segment is the old one
-        # with its ends displaced, so clearance rises by at most the larger displacement.
+        # Both ends are original points (at least one moved), no insertion between them.
         ends = (left[b, j] % 2 == 0) & (right[b, j] == left[b, j] + 2)
-        shift = np.maximum(np.hypot(*(p0 - a0).T), np.hypot(*(p1 - a1).T))
-        upper = np.where(ends, old[b, j, 1] + shift, np.inf)
-        upper = np.fmin(upper, np.fmin(point_clear[b, j], point_clear[b, j + 1]))
-        # Positive lower bound = certainly feasible; zero-length segments are never accepted.
-        ok = (lower > 0) & (p0 != p1).any(axis=1)
-        segments[b[ok], j[ok], 0] = lower[ok]
-        segments[b[ok], j[ok], 1] = np.maximum(upper[ok], lower[ok])
+        segments[b, j] = _derived_bounds(batch, b, source[b, j], points[b, j], points[b, j + 1],
+                                         ends, np.fmin(point_clear[b, j], point_clear[b, j + 1]))
     return segments
+
+
+def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarray,
+                    p1: np.ndarray, ends: np.ndarray, point_clear: np.ndarray | None) -> np.ndarray:
+    """Cache entries (N, 4) of new segments p0[i]→p1[i] (N, 2) derived from parent segment
+    s[i] of row b[i] (module docstring): lower bound = its clearance minus the farther end's
+    distance to it; upper bound = its upper bound plus the larger end displacement where both
+    ends are its own (moved) ends (``ends``), else +inf, capped by ``point_clear`` (known
+    clearance of either end, NaN = unknown). UNKNOWN where the lower bound is not positive
+    (feasibility unproved) or the segment has zero length."""
+    a0, a1 = batch.points[b, s], batch.points[b, s + 1]       # the parent segment
+    old = batch.segments[b, s]
+    away = _point_segment_distance(np.stack([p0, p1]), a0, a1).max(axis=0)
+    lower = old[:, 0] - away
+    shift = np.maximum(np.hypot(*(p0 - a0).T), np.hypot(*(p1 - a1).T))
+    upper = np.where(ends, old[:, 1] + shift, np.inf)
+    if point_clear is not None:
+        upper = np.fmin(upper, point_clear)
+    out = np.tile(_UNKNOWN, (len(b), 1))
+    ok = (lower > 0) & (p0 != p1).any(axis=1)
+    out[ok, 0] = lower[ok]
+    out[ok, 1] = np.maximum(upper[ok], lower[ok])
+    return out
 
 
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
