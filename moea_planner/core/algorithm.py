@@ -114,10 +114,10 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
             rows = np.nonzero(chosen)[0]
             if len(rows) == 0:
                 continue
-            parents = pop.take(rows)
+            parents = pop.take(rows).trimmed()    # as wide as its longest path, not POP's
             children = _apply(name, world, parents, rng, config, grid)
             if name == "safety":  # keep the critical points and clearances it computed
-                pop.segments[rows] = parents.segments
+                pop.segments[rows, :parents.width - 1] = parents.segments
             ok = evaluate(world, children, exact_safety=False)   # settled below
             evaluations += len(rows)
             good = np.nonzero(ok)[0]

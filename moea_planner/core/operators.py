@@ -33,33 +33,46 @@ def applicable(name: str, batch: PathBatch) -> np.ndarray:
 
 class SafetyGrid:
     """The ``cells`` × ``cells`` grid of the safety operator (§4.2) with a lazy cache of the
-    clearance of each cell centre (computed once, the first time an operator asks for it)."""
+    clearance of each cell centre (computed once, the first time an operator asks for it).
+
+    The cache is a flat (cells + 2)² array with a border ring of −inf, so the 8 neighbours of
+    any cell are 8 fixed offsets and a neighbour outside the grid never wins.
+    """
 
     def __init__(self, world: World, cells: int):
         self.world = world
         self.cells = cells
         self.origin = np.array(world.bounds[:2])
         self.size = world.extent / cells
-        self._clearance = np.full((cells, cells), np.nan)
+        stride = cells + 2
+        clearance = np.full((stride, stride), -np.inf)
+        clearance[1:-1, 1:-1] = np.nan                       # not computed yet
+        self._clearance = clearance.ravel()
+        self._stride = stride
+        self._offsets = _NEIGHBOURS[:, 0] * stride + _NEIGHBOURS[:, 1]
 
-    def neighbour_centres(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Centres and clearances of the 8 cells around the cell of each point.
+    def _centres(self, flat: np.ndarray) -> np.ndarray:
+        """Centres (N, 2) of cells given by flat index (N,) into the bordered cache."""
+        ix, iy = np.divmod(flat, self._stride)
+        return self.origin + (np.column_stack([ix, iy]) - 0.5) * self.size
 
-        points (S, 2) -> centres (S, 8, 2), clearance (S, 8); a neighbour outside the grid
-        gets clearance −inf so it never wins.
+    def best_neighbour(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The centre and clearance of the safest of the 8 cells around the cell of each point.
+
+        points (S, 2) -> centres (S, 2), clearance (S,) (ties: the first in _NEIGHBOURS order).
         """
         index = np.clip(np.floor((points - self.origin) / self.size), 0, self.cells - 1).astype(np.int64)
-        nb = index[:, None, :] + _NEIGHBOURS[None]
-        inside = ((nb >= 0) & (nb < self.cells)).all(axis=2)
-        ix, iy = np.clip(nb[..., 0], 0, self.cells - 1), np.clip(nb[..., 1], 0, self.cells - 1)
-        centres = self.origin + (nb + 0.5) * self.size
-        cached = self._clearance[ix, iy]
-        todo = np.isnan(cached) & inside
+        cell = (index[:, 0] + 1) * self._stride + index[:, 1] + 1
+        neighbours = cell[:, None] + self._offsets[None, :]     # (S, 8) flat indices
+        values = self._clearance[neighbours]
+        todo = np.isnan(values)
         if todo.any():
-            values = self.world.point_clearance(centres[todo])
-            self._clearance[ix[todo], iy[todo]] = values
-            cached[todo] = values
-        return centres, np.where(inside, cached, -np.inf)
+            fresh = np.unique(neighbours[todo])
+            self._clearance[fresh] = self.world.point_clearance(self._centres(fresh))
+            values = self._clearance[neighbours]
+        best = np.argmax(values, axis=1)
+        pick = np.arange(len(best))
+        return self._centres(neighbours[pick, best]), values[pick, best]
 
 
 def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: SafetyGrid,
@@ -98,11 +111,8 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
         feasible = parents.seg_clear[rows[unknown], segs[unknown]] >= 0
         r, c = rows[unknown][feasible], segs[unknown][feasible]
         parents.seg_clear[r, c] = parents.seg_upper[r, c] = exact[feasible]
-    centres, clear = grid.neighbour_centres(critical)
-    best = np.argmax(clear, axis=1)
-    pick = np.arange(len(best))
-    improved = clear[pick, best] > np.maximum(parents.seg_clear[rows, segs], 0.0)
-    target = centres[pick, best]
+    target, target_clear = grid.best_neighbour(critical)
+    improved = target_clear > np.maximum(parents.seg_clear[rows, segs], 0.0)
     tol = 1e-12 * float(world.extent.max())
     at_a = np.abs(critical - a).max(axis=1) <= tol
     at_b = ~at_a & (np.abs(critical - b).max(axis=1) <= tol)
@@ -123,7 +133,7 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     insert_clear = np.full((B, K), np.nan)
     for sel, col, out in ((move_a, segs, new_clear), (move_b, segs + 1, new_clear),
                           (inside, segs, insert_clear)):
-        out[rows[sel], col[sel]] = clear[pick, best][sel]
+        out[rows[sel], col[sel]] = target_clear[sel]
     return splice(parents, moved=moved, new_xy=new_xy, insert_after=insert_after,
                   insert_xy=insert_xy, new_clear=new_clear, insert_clear=insert_clear)
 

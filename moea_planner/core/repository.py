@@ -40,18 +40,19 @@ class Repository:
 
         candidates must be feasible and evaluated.
         """
-        pool = PathBatch.concat([self.members, candidates])
-        keep = nondominated_mask(pool.objectives)
-        pool = pool.take(np.nonzero(keep)[0])
-        cells = self._grid_cells(pool.objectives)
-        excess = len(pool) - self.capacity
+        # Decide on the objective vectors first and copy paths once, for the survivors only.
+        objectives = np.concatenate([self.members.objectives, candidates.objectives])
+        survivors = np.nonzero(nondominated_mask(objectives))[0]
+        cells = self._grid_cells(objectives[survivors])
+        excess = len(survivors) - self.capacity
         if excess > 0:
-            drop = self._crowded_removals(cells, excess, rng)
-            alive = np.ones(len(pool), bool)
-            alive[drop] = False
-            pool = pool.take(np.nonzero(alive)[0])
-            cells = self._grid_cells(pool.objectives)   # the ranges may have shrunk
-        self.members = pool.trimmed()
+            alive = np.ones(len(survivors), bool)
+            alive[self._crowded_removals(cells, excess, rng)] = False
+            survivors = survivors[alive]
+            cells = self._grid_cells(objectives[survivors])   # the ranges may have shrunk
+        old = survivors < len(self.members)          # survivors are sorted: old members first
+        self.members = PathBatch.concat([self.members.take(survivors[old]),
+                                         candidates.take(survivors[~old] - len(self.members))]).trimmed()
         self.cells = cells
 
     def select(self, rng: np.random.Generator, size: int) -> np.ndarray:
