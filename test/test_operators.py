@@ -264,3 +264,31 @@ def test_splice_fast_paths_equal_the_general_splice(edit):
     assert np.array_equal(fast.points, general.points)
     assert np.array_equal(fast.segments, general.segments, equal_nan=True)
     assert (~np.isnan(fast.seg_clear)).sum() > 0 and np.isnan(fast.seg_clear).sum() > 0
+
+
+def test_clearance_shortcut_test_never_accepts_a_blocked_shortcut():
+    """The Shapely-free sufficient test of the shortest operator must be sound: every chord it
+    accepts is free by the independent oracle; and it must accept some."""
+    rng = np.random.default_rng(5)
+    accepted = 0
+    for trial in range(6):
+        world = random_world(rng, 6)
+        free_points = operators.sample_free_points(world, rng, 400).reshape(40, 10, 2)
+        paths = []
+        for row in free_points:       # feasible wiggly paths: jitter around a free chain
+            path = [row[0]]
+            for p in row[1:]:
+                if world.path_free(np.array([path[-1], p])):
+                    path.append(p)
+            if len(path) >= 4:
+                paths.append(np.array(path))
+        batch = PathBatch.from_paths(paths)
+        assert evaluate(world, batch).all()
+        current = np.zeros(len(batch), np.int64)
+        r, j = np.nonzero((np.arange(batch.width)[None, :] >= 2)
+                          & (np.arange(batch.width)[None, :] < batch.counts[:, None]))
+        ok = operators._shortcut_within_clearance(batch, current, r, j)
+        for row, col in zip(r[ok], j[ok]):
+            assert independent_path_free(world, batch.points[row, [0, col]])
+        accepted += ok.sum()
+    assert accepted > 0

@@ -160,7 +160,11 @@ def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
         r, j = np.nonzero(cand)
         visible = np.zeros((B, K), bool)
         if len(r):
-            visible[r, j] = world.segments_free(parents.points[r, current[r]], parents.points[r, j])
+            free = _shortcut_within_clearance(parents, current, r, j)
+            query = np.nonzero(~free)[0]
+            free[query] = world.segments_free(parents.points[r[query], current[r[query]]],
+                                              parents.points[r[query], j[query]])
+            visible[r, j] = free
         # Farthest visible j, else the next point.
         far = np.where(visible.any(axis=1), K - 1 - np.argmax(visible[:, ::-1], axis=1), current + 1)
         nxt = np.where(active, far, current)
@@ -168,6 +172,33 @@ def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
         current = nxt
     real = columns < parents.counts[:, None]
     return splice(parents, removed=real & ~keep)
+
+
+def _shortcut_within_clearance(batch: PathBatch, current: np.ndarray, r: np.ndarray,
+                               j: np.ndarray) -> np.ndarray:
+    """Exact sufficient test that the shortcut from point current[r] to point j of row r is
+    free, without Shapely: (N,) bool for the N pairs (r, j).
+
+    Every point x of the chord p_i → p_j has a point y on the path between p_i and p_j with the
+    same projection on the chord (the path runs continuously from one end to the other), and
+    |x − y| is at most h, the largest distance of a path vertex from the chord's line. If h is
+    below the smallest cached clearance (lower bound) of the segments between p_i and p_j, x
+    lies within the clearance disc of y, so in free space.
+    """
+    points = batch.points
+    K = points.shape[1]
+    i = current[r]
+    a, b = points[r, i], points[r, j]
+    dx, dy = (b - a).T
+    length = np.hypot(dx, dy)
+    rel = points[r] - a[:, None, :]                                  # (N, K, 2)
+    offset = np.abs(dx[:, None] * rel[..., 1] - dy[:, None] * rel[..., 0])
+    column = np.arange(K)[None, :]
+    between = (column > i[:, None]) & (column < j[:, None])
+    h = np.where(between, offset, 0.0).max(axis=1) / np.where(length > 0, length, np.inf)
+    clear = np.where(column[:, :-1] >= i[:, None], batch.seg_clear[r], np.inf)
+    lowest = np.minimum.accumulate(clear, axis=1)[np.arange(len(r)), j - 1]
+    return (length > 0) & (h < lowest)
 
 
 def mutation(world: World, parents: PathBatch, rng: np.random.Generator) -> PathBatch:
