@@ -95,7 +95,9 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
     seed_time = time.perf_counter() - t0
 
     probabilities = config.operator_probabilities()
-    grid = operators.SafetyGrid(world, config.safety_grid)
+    # Cell-centre clearances never change for a map: later plans on it reuse them.
+    grid = world.cached(("safety_grid", config.safety_grid),
+                        lambda: operators.SafetyGrid(world, config.safety_grid))
     stop_reason = STOP_GENERATIONS
     generation = 0
     while generation < config.generations:

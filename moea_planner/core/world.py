@@ -144,8 +144,8 @@ class World:
 
     def cached(self, key, compute):
         """Memoise ``compute()`` under ``key`` for this world (it never changes once built):
-        the seeding step keeps its visibility graph and clearance grids here, so later plans
-        on the same map skip that work."""
+        the seeding step keeps its visibility graph and clearance grids here, and the MOEA its
+        safety-grid clearances, so later plans on the same map skip that work."""
         if key not in self._cache:
             self._cache[key] = compute()
         return self._cache[key]
