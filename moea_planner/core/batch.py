@@ -177,6 +177,8 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
     that spans a removed point) starts with nothing cached.
     """
     if removed is None and insert_after is None:
+        if moved is None:
+            return batch.take(np.arange(len(batch)))
         return _move(batch, moved, new_xy, new_clear)
     if moved is None and insert_after is None:
         return _remove(batch, removed)
