@@ -178,6 +178,10 @@ def test_splice_keeps_cache_for_untouched_segments_and_bounds_derived_ones():
     out = splice(batch, moved=moved, new_xy=far)
     assert np.isnan(out.seg_clear[0, 1]) and np.isnan(out.seg_upper[0, 1])
     assert out.seg_clear[0, 2] == 0.5                 # segment 2 (clearance 12) moved 11.5 away
+    # No edit at all: an independent copy.
+    out = splice(batch)
+    assert np.array_equal(out.points, batch.points) and out.points is not batch.points
+    assert np.array_equal(out.segments, batch.segments, equal_nan=True)
     # A zero-length segment is never accepted from bounds.
     onto = batch.points.copy()
     onto[0, 2] = [1, 0]
