@@ -370,12 +370,13 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
     first ``rounds`` rounds queries only the loose segment with the lowest lower bound of each
     row (the likeliest minimum: its exact value lowers the ceiling, so the dominance test gets
     sharper and fewer segments stay loose); then all remaining loose segments are queried.
+    (Potholes E, one run: 89 000 queries with 0 rounds, 40 000 with 1, 27 000 with 3.)
     """
-    feasible = ~np.isnan(batch.objectives).any(axis=1)
+    pending = ~np.isnan(batch.objectives).any(axis=1)          # feasible rows not yet settled
     for round_ in range(rounds + 1):
         ceiling = batch.seg_upper.min(axis=1)
         loose = ((batch.seg_upper > batch.seg_clear) & (batch.seg_clear < ceiling[:, None])
-                 & feasible[:, None])
+                 & pending[:, None])
         open_rows = np.nonzero(loose.any(axis=1))[0]
         if len(open_rows) == 0:
             return
@@ -383,7 +384,7 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
             best_case = batch.objectives[open_rows].copy()
             best_case[:, 1] = -ceiling[open_rows]
             beaten = dominated_by(best_case, dominators)
-            feasible[open_rows[beaten]] = False        # settled as far as it matters
+            pending[open_rows[beaten]] = False        # settled as far as it matters
             open_rows = open_rows[~beaten]
             if len(open_rows) == 0:
                 return
