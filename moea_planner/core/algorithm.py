@@ -6,10 +6,12 @@ a probability mask picks the individuals it refines, their children are evaluate
 vectorised pass, feasible children join NEWPOP, and each individual whose child is infeasible
 is replaced by a repository member REP[h] before operator k + 1 sees it. The position-update
 child replaces its parent when feasible. Then REP = non-dominated(REP ∪ POP ∪ NEWPOP),
-truncated to capacity. Feasibility is exact at every stage; the exact minimum clearance of a
-child is settled once, at the generation's end, and only if it could be non-dominated
-(:func:`~.batch.settle_safety`): REP comes out the same as if every clearance were exact. The result is the same as the paper's individual-by-individual loop;
+truncated to capacity. The result is the same as the paper's individual-by-individual loop;
 only the order of the random draws differs.
+
+Feasibility is exact at every stage; a child's exact minimum clearance is settled once, at the
+generation's end, and only if it could be non-dominated (:func:`~.batch.settle_safety`), so REP
+comes out as if every clearance had been computed exactly (docs/algorithm.md).
 """
 from __future__ import annotations
 
