@@ -111,6 +111,8 @@ class PathBatch:
         if len(rows) == 0:
             return
         if other.width > self.width:
+            other = other.trimmed()        # widen self only as far as these paths need
+        if other.width > self.width:
             wider = self.padded_to(other.width)
             self.points, self.segments = wider.points, wider.segments
         other = other.padded_to(self.width)
