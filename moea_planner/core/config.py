@@ -45,12 +45,13 @@ class PlannerConfig:
             clearance grid of 20 × 20 cells, refined until feasible) or ``"widest"`` (beyond the
             paper: the shortest path inside the free space eroded by the largest clearance
             that still joins start and goal, within about 2.5 % of the best clearance possible).
-            Default ``"widest"``: ``benchmarks/bench_core.py --compare-seeds`` shows it wins
-            (best clearance 99 % of the achievable instead of 52–100 %, higher hypervolume);
-            docs/performance.md has the figures.
+            Default ``"widest"``: ``benchmarks/bench_core.py`` against ``--safest-seed grid``
+            shows it wins (best clearance ≥ 96 % of the achievable instead of 52–100 %, higher
+            hypervolume); docs/performance.md has the figures.
         safety_bottleneck_only: beyond the paper — the safety operator refines only the
             segments that set the path's clearance instead of every segment (paper: every
-            segment, False).
+            segment, False). Faster but a slightly lower hypervolume (``bench_core.py
+            --bottleneck-only``, docs/performance.md), so off.
     """
 
     population_size: int = 80
