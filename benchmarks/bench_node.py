@@ -4,8 +4,12 @@
    the paper's default MOEA settings, sends the benchmark map's obstacles as LINE_STRIP
    markers (workspace = its border's bounds), then calls ``~/plan`` for scenario E
    ``--runs`` times. Prints the median round trip, the median planning time the node reports
-   (``ParetoSet.planning_time`` = the core's ``PlanResult.elapsed_s``) and the node overhead
-   (round trip - core time) as a share of the core time. Target: <= 10 %.
+   (``ParetoSet.planning_time`` = the core's ``PlanResult.elapsed_s``), the round trip's
+   excess over the core time, and that excess without this Python client's own decoding of
+   the response (timed after each call on the same bytes). Because that subtraction of noisy
+   figures is imprecise, it also times the node's own work directly: the same plan's result
+   turned into a ParetoSet and serialised, as a share of its planning time. Target: node
+   overhead <= 10 %.
 2. Times OccupancyGrid -> polygons for square grids of the same map rasterised at 1000 x 1000
    and 4000 x 4000 cells: ``grid_from_msg`` (int8 view of the message) +
    ``occupancy_to_polygons``, and the full ``grid_world`` (World with its unions) the worker
@@ -43,9 +47,12 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
+from std_msgs.msg import Header  # noqa: E402
+
+from moea_planner.core import plan  # noqa: E402
 from moea_planner.core.occupancy import grid_world, occupancy_to_polygons  # noqa: E402
 from moea_planner.maps import load_map  # noqa: E402
-from moea_planner.ros.conversions import grid_from_msg  # noqa: E402
+from moea_planner.ros.conversions import grid_from_msg, pareto_set_msg  # noqa: E402
 from moea_planner.ros.node import stop_executor  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -126,7 +133,7 @@ def bench_service(map_path: Path, runs: int) -> None:
                 break
         else:
             sys.exit(f"the node did not take the obstacles: {response.error_msg}")
-        trips, cores, sizes = [], [], []
+        trips, cores, sizes, decodes = [], [], [], []
         for _ in range(runs):
             rtt, response = call()
             assert response.error_code == 0, response.error_msg
@@ -134,18 +141,17 @@ def bench_service(map_path: Path, runs: int) -> None:
             trips.append(rtt)
             cores.append(t.sec + t.nanosec * 1e-9)
             sizes.append(len(response.pareto_set.paths))
-        rtt, core = statistics.median(trips), statistics.median(cores)
-        overhead = [(a - b) / b for a, b in zip(trips, cores)]
-        # What this Python client spends turning the response bytes back into objects
-        # (rclpy does it before the future completes); a C++ client is far cheaper.
-        data = serialize_message(response)
-        deser = []
-        for _ in range(3):
+            # What this Python client spent turning the response bytes back into objects
+            # (rclpy does it before the future completes; a C++ client builds no Python
+            # objects), timed right after the call on the same bytes.
+            data = serialize_message(response)
             t0 = time.perf_counter()
             deserialize_message(data, PlanParetoSet.Response)
-            deser.append(time.perf_counter() - t0)
-        client = statistics.median(deser)
-        node_share = [(a - b - client) / b for a, b in zip(trips, cores)]
+            decodes.append(time.perf_counter() - t0)
+        rtt, core = statistics.median(trips), statistics.median(cores)
+        overhead = [(a - b) / b for a, b in zip(trips, cores)]
+        client = statistics.median(decodes)
+        node_share = [(a - b - d) / b for a, b, d in zip(trips, cores, decodes)]
         poses = sum(len(p.path.poses) for p in response.pareto_set.paths)
         print(f"~/plan round trip, {map_path.name} scenario E, paper defaults "
               f"(80 x 100, seed 1), {runs} runs, node in its own process:")
@@ -153,10 +159,12 @@ def bench_service(map_path: Path, runs: int) -> None:
               f"round-trip overhead median {statistics.median(overhead) * 100:.1f} % "
               f"(per run {', '.join(f'{o * 100:.1f}' for o in overhead)} %)")
         print(f"  of which this Python client's deserialisation of the {len(data) / 1e6:.2f} MB "
-              f"response ({poses} poses): {client:.3f} s; node overhead without it: median "
-              f"{statistics.median(node_share) * 100:.1f} % (target <= 10 %)")
+              f"response ({poses} poses): median {client:.3f} s; node overhead without it: median "
+              f"{statistics.median(node_share) * 100:.1f} % (per run "
+              f"{', '.join(f'{o * 100:.1f}' for o in node_share)} %; target <= 10 %)")
         print(f"  Pareto set sizes {sizes}; first call incl. World build from "
               f"{len(markers.markers)} markers: {first:.3f} s")
+        bench_conversion(spec.world)
     finally:
         stop.set()
         spinner.join()
@@ -165,6 +173,22 @@ def bench_service(map_path: Path, runs: int) -> None:
         rclpy.try_shutdown(context=context)
         proc.terminate()
         proc.wait(timeout=10)
+
+
+def bench_conversion(world, repeats: int = 5) -> None:
+    """The node's own work on a result, timed directly in this process: the same plan
+    (scenario E, seed 1) turned into a ParetoSet and serialised as the ~/plan response."""
+    result = plan(world, *SCENARIO_E, rng=1)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        response = PlanParetoSet.Response(pareto_set=pareto_set_msg(result, Header(frame_id="map")))
+        serialize_message(response)
+        times.append(time.perf_counter() - t0)
+    work = statistics.median(times)
+    print(f"  node-side conversion measured directly (ParetoSet build + serialisation, median of "
+          f"{repeats}): {work:.3f} s = {work / result.elapsed_s * 100:.1f} % of that plan's "
+          f"{result.elapsed_s:.3f} s (target <= 10 %)")
 
 
 def rasterise(world, cells: int) -> OccupancyGrid:
