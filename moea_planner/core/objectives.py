@@ -29,10 +29,14 @@ def turning_angles(points: np.ndarray) -> np.ndarray:
 
 def _angle_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Angle in degrees between vectors u[..., 2] and v[..., 2]; 0 where either is zero."""
-    cross = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-    dot = (u * v).sum(axis=-1)
-    angle = np.degrees(np.arctan2(np.abs(cross), dot))
-    degenerate = ((u == 0).all(axis=-1)) | ((v == 0).all(axis=-1))
+    return _angle_between_xy(u[..., 0], u[..., 1], v[..., 0], v[..., 1])
+
+
+def _angle_between_xy(ux, uy, vx, vy) -> np.ndarray:
+    """:func:`_angle_between` on separate x and y component arrays (reductions over a
+    trailing axis of length 2 are slow on the batched hot path)."""
+    angle = np.degrees(np.arctan2(np.abs(ux * vy - uy * vx), ux * vx + uy * vy))
+    degenerate = ((ux == 0) & (uy == 0)) | ((vx == 0) & (vy == 0))
     return np.where(degenerate, 0.0, angle)
 
 
@@ -72,14 +76,9 @@ def batch_length_smoothness(points: np.ndarray, counts: np.ndarray) -> tuple[np.
     Returns:
         length (B,) map units, smoothness (B,) degrees.
     """
-    # x and y as separate (B, K-1) arrays: reductions over a trailing axis of length 2 are slow.
-    dx, dy = np.diff(points[..., 0], axis=1), np.diff(points[..., 1], axis=1)
+    dx, dy = np.diff(points[..., 0], axis=1), np.diff(points[..., 1], axis=1)   # (B, K-1)
     length = np.hypot(dx, dy).sum(axis=1)
-    cross = dx[:, :-1] * dy[:, 1:] - dy[:, :-1] * dx[:, 1:]
-    dot = dx[:, :-1] * dx[:, 1:] + dy[:, :-1] * dy[:, 1:]
-    angles = np.degrees(np.arctan2(np.abs(cross), dot))   # (B, K-2); padding gives 0
-    zero = (dx == 0) & (dy == 0)
-    angles[zero[:, :-1] | zero[:, 1:]] = 0.0              # as _angle_between
+    angles = _angle_between_xy(dx[:, :-1], dy[:, :-1], dx[:, 1:], dy[:, 1:])  # padding gives 0
     n_rotation = counts - 2
     total = angles.sum(axis=1)
     smooth = np.divide(total, n_rotation, out=np.zeros_like(total), where=n_rotation > 0)

@@ -81,9 +81,15 @@ def _tangent(end: np.ndarray, other: np.ndarray, prev: np.ndarray, nxt: np.ndarr
     """Whether the edge end → other leaves the reflex vertex ``end`` without entering the
     obstacle locally: both boundary neighbours of ``end`` lie on one side of the edge's line.
     All arguments (N, 2) -> (N,) bool."""
-    direction = other - end
-    side = lambda pts: direction[:, 0] * (pts - end)[:, 1] - direction[:, 1] * (pts - end)[:, 0]
-    return side(prev) * side(nxt) >= 0
+    (dx, dy), (px, py), (nx, ny) = (other - end).T, (prev - end).T, (nxt - end).T
+    return _tangent_xy(dx, dy, px, py, nx, ny)
+
+
+def _tangent_xy(dx, dy, px, py, nx, ny) -> np.ndarray:
+    """:func:`_tangent` on components: edge direction (dx, dy), offsets (px, py) and (nx, ny)
+    of the vertex's two boundary neighbours. Reversing the direction flips both sides, so the
+    same test holds at the edge's other end with its own neighbours."""
+    return (dx * py - dy * px) * (dx * ny - dy * nx) >= 0
 
 
 def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -108,9 +114,8 @@ def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
             i = block[bi]
             dx = verts[j, 0] - verts[i, 0]
             dy = verts[j, 1] - verts[i, 1]
-            # As _tangent at both ends (reversing the direction flips both sides at j).
-            keep = (((dx * py[i] - dy * px[i]) * (dx * ny[i] - dy * nx[i]) >= 0)
-                    & ((dx * py[j] - dy * px[j]) * (dx * ny[j] - dy * nx[j]) >= 0))
+            keep = (_tangent_xy(dx, dy, px[i], py[i], nx[i], ny[i])
+                    & _tangent_xy(dx, dy, px[j], py[j], nx[j], ny[j]))
             i, j = i[keep], j[keep]
             visible = world.segments_free(verts[i], verts[j])
             edges_i.append(i[visible])
