@@ -31,6 +31,7 @@ class Repository:
         self.divisions = divisions
         self.members = PathBatch.empty()
         self.cells = np.empty(0, np.int64)
+        self._roulette: _SparseRoulette | None = None    # built on first select after an update
 
     def __len__(self) -> int:
         return len(self.members)
@@ -54,17 +55,13 @@ class Repository:
         self.members = PathBatch.concat([self.members.take(survivors[old]),
                                          candidates.take(survivors[~old] - len(self.members))]).trimmed()
         self.cells = cells
+        self._roulette = None
 
     def select(self, rng: np.random.Generator, size: int) -> np.ndarray:
         """Indices of ``size`` members drawn by the sparse-favouring roulette (REP[h])."""
-        cell_ids, inverse, counts = np.unique(self.cells, return_inverse=True, return_counts=True)
-        fitness = 1.0 / counts
-        chosen_cells = rng.choice(len(cell_ids), size=size, p=fitness / fitness.sum())
-        # A uniform member of each chosen cell: order members by cell, pick an offset.
-        order = np.argsort(inverse, kind="stable")
-        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        offsets = (rng.random(size) * counts[chosen_cells]).astype(np.int64)
-        return order[first[chosen_cells] + offsets]
+        if self._roulette is None:
+            self._roulette = _SparseRoulette(self.cells)
+        return self._roulette.draw(rng, size)
 
     def _grid_cells(self, objectives: np.ndarray) -> np.ndarray:
         lo = objectives.min(axis=0)
@@ -93,3 +90,24 @@ class Repository:
             order[slot] = order[last]
             counts[cell] -= 1
         return removed
+
+
+class _SparseRoulette:
+    """The selection wheel over one grid state: cell fitness 1 / n_c, then a uniform member
+    of the chosen cell. REP is fixed within a generation while it is drawn from several
+    times, so the wheel is built once per update."""
+
+    def __init__(self, cells: np.ndarray):
+        _, inverse, counts = np.unique(cells, return_inverse=True, return_counts=True)
+        fitness = 1.0 / counts
+        # The wheel of Generator.choice(p=fitness / fitness.sum()), without its checks on p.
+        cdf = np.cumsum(fitness / fitness.sum())
+        self.cdf = cdf / cdf[-1]
+        self.counts = counts
+        self.order = np.argsort(inverse, kind="stable")        # members grouped by cell
+        self.first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+
+    def draw(self, rng: np.random.Generator, size: int) -> np.ndarray:
+        chosen_cells = np.searchsorted(self.cdf, rng.random(size), side="right")
+        offsets = (rng.random(size) * self.counts[chosen_cells]).astype(np.int64)
+        return self.order[self.first[chosen_cells] + offsets]
