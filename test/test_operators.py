@@ -199,13 +199,15 @@ def _bounded_batch(world, path, slack):
 
 
 def _count_clearance_queries(world, monkeypatch) -> list[int]:
+    """Segments passed to the exact clearance query settling uses (it asks for the critical
+    point too, which the safety operator then need not query again)."""
     calls = []
-    original = world.segment_clearance
+    original = world.critical_points
 
     def counting(a, b):
         calls.append(len(a))
         return original(a, b)
-    monkeypatch.setattr(world, "segment_clearance", counting)
+    monkeypatch.setattr(world, "critical_points", counting)
     return calls
 
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .indexing import gather, nonzero_2d, scatter
 from .objectives import batch_length_smoothness
 from .pareto import dominated_by
 from .world import World
@@ -132,12 +133,13 @@ class PathBatch:
         return PathBatch(points, self.counts, segments, self.objectives)
 
     def trimmed(self) -> "PathBatch":
-        """Drop padding columns that no row needs."""
+        """Drop padding columns that no row needs (copies them, so the arrays stay
+        C-contiguous: the flat gathers and scatters of :mod:`.indexing` need that)."""
         width = max(int(self.counts.max()) if len(self) else 2, 2)
         if width == self.width:
             return self
-        return PathBatch(self.points[:, :width], self.counts, self.segments[:, :width - 1],
-                         self.objectives)
+        return PathBatch(np.ascontiguousarray(self.points[:, :width]), self.counts,
+                         np.ascontiguousarray(self.segments[:, :width - 1]), self.objectives)
 
     def path(self, row: int) -> np.ndarray:
         """Row ``row`` as an (N, 2) array without padding."""
@@ -145,16 +147,27 @@ class PathBatch:
 
     @staticmethod
     def concat(batches: list["PathBatch"]) -> "PathBatch":
+        """The rows of all ``batches`` in order, padded to the widest (a new batch, or the only
+        non-empty one itself)."""
         batches = [b for b in batches if len(b)]
         if not batches:
             return PathBatch.empty()
+        if len(batches) == 1:
+            return batches[0]
         width = max(b.width for b in batches)
-        batches = [b.padded_to(width) for b in batches]
-        return PathBatch(np.concatenate([b.points for b in batches]),
-                         np.concatenate([b.counts for b in batches]),
-                         np.concatenate([b.segments for b in batches]),
+        total = sum(len(b) for b in batches)
+        points = np.empty((total, width, 2))
+        segments = np.empty((total, width - 1, 4))
+        start = 0
+        for b in batches:
+            rows = slice(start, start + len(b))
+            points[rows, :b.width] = b.points
+            points[rows, b.width:] = b.points[:, -1:]
+            segments[rows, :b.width - 1] = b.segments
+            segments[rows, b.width - 1:] = _PADDING
+            start += len(b)
+        return PathBatch(points, np.concatenate([b.counts for b in batches]), segments,
                          np.concatenate([b.objectives for b in batches]))
-
 
 def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndarray | None = None,
            removed: np.ndarray | None = None, insert_after: np.ndarray | None = None,
@@ -194,14 +207,15 @@ def _move(batch: PathBatch, moved, new_xy, new_clear) -> PathBatch:
     moved = moved & (np.arange(K)[None, :] < batch.counts[:, None])
     points = np.where(moved[..., None], new_xy, batch.points)
     segments = batch.segments.copy()
-    b, j = np.nonzero(moved[:, :-1] | moved[:, 1:])
+    b, j = nonzero_2d(moved[:, :-1] | moved[:, 1:])
     if len(b):
         point_clear = None
         if new_clear is not None:
             point_clear = np.where(moved, new_clear, np.nan)
-            point_clear = np.fmin(point_clear[b, j], point_clear[b, j + 1])
-        segments[b, j] = _derived_bounds(batch, b, j, points[b, j], points[b, j + 1],
-                                         np.ones(len(b), bool), point_clear)
+            point_clear = np.fmin(gather(point_clear, b, j), gather(point_clear, b, j + 1))
+        scatter(segments, b, j, _derived_bounds(batch, b, j, gather(points, b, j),
+                                                gather(points, b, j + 1),
+                                                np.ones(len(b), bool), point_clear))
     return PathBatch(points, batch.counts.copy(), segments, np.full((B, 3), np.nan))
 
 
@@ -214,16 +228,16 @@ def _remove(batch: PathBatch, removed) -> PathBatch:
     counts = keep.sum(axis=1)
     width = max(int(counts.max()), 2)
     rank = np.cumsum(keep, axis=1) - 1
-    rows, cols = np.nonzero(keep)
+    rows, cols = nonzero_2d(keep)
     origin = np.full((B, width), K, np.int64)              # K = padding
-    origin[rows, rank[rows, cols]] = cols
+    scatter(origin, rows, gather(rank, rows, cols), cols)
     pad = origin == K
     origin[pad] = np.broadcast_to((batch.counts - 1)[:, None], (B, width))[pad]
     row_index = np.arange(B)[:, None]
-    points = batch.points[row_index, origin]
+    points = gather(batch.points, row_index, origin)
     left, right = origin[:, :-1], origin[:, 1:]
     segments = np.where((right == left + 1)[..., None],
-                        batch.segments[row_index, np.minimum(left, K - 2)], _UNKNOWN)
+                        gather(batch.segments, row_index, np.minimum(left, K - 2)), _UNKNOWN)
     segments[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = _PADDING
     return PathBatch(points, counts, segments, np.full((B, 3), np.nan))
 
@@ -250,24 +264,28 @@ def _splice(batch: PathBatch, moved, new_xy, removed, insert_after, insert_xy, n
     key = np.full((B, width), -1, np.int64)
     fixed = np.zeros((B, width), bool)                        # an unmoved original point
     point_clear = np.full((B, width), np.nan)                 # known clearance of the point
-    rows = np.broadcast_to(np.arange(B)[:, None], (B, K))
-    double_j = np.broadcast_to(2 * np.arange(K)[None, :], (B, K))
-    slots = rows[keep], pos_point[keep]
-    points[slots] = src_points[keep]
-    key[slots] = double_j[keep]
-    fixed[slots] = ~moved[keep]
+    # Flat indices: ``source`` into the parents' (B, K), ``target`` into the output (B, width).
+    source = np.flatnonzero(keep)
+    row, j = np.divmod(source, K)
+    target = row * width + pos_point.reshape(-1)[source]
+    scatter(points, row, target - row * width, np.take(src_points.reshape(-1, 2), source, axis=0))
+    key.reshape(-1)[target] = 2 * j
+    fixed.reshape(-1)[target] = ~moved.reshape(-1)[source]
     if new_clear is not None:
-        point_clear[slots] = np.where(moved, new_clear, np.nan)[keep]
+        point_clear.reshape(-1)[target] = np.where(moved, new_clear, np.nan).reshape(-1)[source]
     if insert_after.any():
-        slots = rows[insert_after], pos_insert[insert_after]
-        points[slots] = insert_xy[insert_after]
-        key[slots] = double_j[insert_after] + 1
+        source = np.flatnonzero(insert_after)
+        row, j = np.divmod(source, K)
+        target = row * width + pos_insert.reshape(-1)[source]
+        scatter(points, row, target - row * width,
+                np.take(insert_xy.reshape(-1, 2), source, axis=0))
+        key.reshape(-1)[target] = 2 * j + 1
         if insert_clear is not None:
-            point_clear[slots] = insert_clear[insert_after]
+            point_clear.reshape(-1)[target] = insert_clear.reshape(-1)[source]
     # Pad with each row's last point.
     slot = np.arange(width)[None, :]
     pad = slot >= counts[:, None]
-    last = points[np.arange(B), counts - 1]
+    last = gather(points, np.arange(B), counts - 1)
     points = np.where(pad[..., None], last[:, None, :], points)
     key[pad] = -1
     segments = _derive_segment_caches(batch, points, key, fixed, point_clear)
@@ -288,14 +306,21 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
     unchanged = (left >= 0) & (left % 2 == 0) & (right == left + 2) & fixed[:, :-1] & fixed[:, 1:]
     derived = ((left >= 0) & (right > left) & (right <= 2 * source + 2) & ~unchanged
                & (left // 2 < (batch.counts - 1)[:, None]))
-    old = batch.segments[np.arange(len(source))[:, None], source]         # (B, W-1, 4)
+    old = gather(batch.segments, np.arange(len(source))[:, None], source)   # (B, W-1, 4)
     segments = np.where(unchanged[..., None], old, _UNKNOWN)
     if derived.any():
-        b, j = np.nonzero(derived)
+        W = key.shape[1]
+        flat = np.flatnonzero(derived)                 # into (B, W-1)
+        b, j = np.divmod(flat, W - 1)
+        at = b * W + j                                 # its first point, into (B, W)
+        key_left, key_right = key.reshape(-1)[at], key.reshape(-1)[at + 1]
         # Both ends are original points (at least one moved), no insertion between them.
-        ends = (left[b, j] % 2 == 0) & (right[b, j] == left[b, j] + 2)
-        segments[b, j] = _derived_bounds(batch, b, source[b, j], points[b, j], points[b, j + 1],
-                                         ends, np.fmin(point_clear[b, j], point_clear[b, j + 1]))
+        ends = (key_left % 2 == 0) & (key_right == key_left + 2)
+        xy = points.reshape(-1, 2)
+        clear = point_clear.reshape(-1)
+        scatter(segments, b, j, _derived_bounds(
+            batch, b, source.reshape(-1)[flat], np.take(xy, at, axis=0),
+            np.take(xy, at + 1, axis=0), ends, np.fmin(clear[at], clear[at + 1])))
     return segments
 
 
@@ -307,8 +332,8 @@ def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarr
     ends are its own (moved) ends (``ends``), else +inf, capped by ``point_clear`` (known
     clearance of either end, NaN = unknown). UNKNOWN where the lower bound is not positive
     (feasibility unproved) or the segment has zero length."""
-    a0, a1 = batch.points[b, s], batch.points[b, s + 1]       # the parent segment
-    old = batch.segments[b, s]
+    a0, a1 = gather(batch.points, b, s), gather(batch.points, b, s + 1)   # the parent segment
+    old = gather(batch.segments, b, s)
     away = _point_segment_distance(np.stack([p0, p1]), a0, a1).max(axis=0)
     lower = old[:, 0] - away
     shift = np.maximum(np.hypot(*(p0 - a0).T), np.hypot(*(p1 - a1).T))
@@ -344,12 +369,13 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
     """
     unknown = np.isnan(batch.seg_clear)
     if unknown.any():
-        b, j = np.nonzero(unknown)
-        a_pts, b_pts = batch.points[b, j], batch.points[b, j + 1]
+        b, j = nonzero_2d(unknown)
+        a_pts, b_pts = gather(batch.points, b, j), gather(batch.points, b, j + 1)
         # A zero-length segment has no heading; such a child is discarded like a colliding one.
-        free, clear = world.segments_free_clearance(a_pts, b_pts)
+        free, clear, crit = world.segments_free_clearance(a_pts, b_pts)
         free &= (a_pts != b_pts).any(axis=1)
-        batch.seg_clear[b, j] = batch.seg_upper[b, j] = np.where(free, clear, INFEASIBLE)
+        clear = np.where(free, clear, INFEASIBLE)
+        scatter(batch.segments, b, j, np.column_stack([clear, clear, crit]))
     feasible = ~(batch.seg_clear < 0).any(axis=1)
     length, smooth = batch_length_smoothness(batch.points, batch.counts)
     batch.objectives = np.column_stack([length, -batch.seg_clear.min(axis=1), smooth])
@@ -394,8 +420,10 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
             lowest = np.where(loose[open_rows], batch.seg_clear[open_rows], np.inf).argmin(axis=1)
             b, j = open_rows, lowest
         else:
-            b, j = np.nonzero(loose[open_rows])
+            b, j = nonzero_2d(loose[open_rows])
             b = open_rows[b]
-        batch.seg_clear[b, j] = batch.seg_upper[b, j] = world.segment_clearance(
-            batch.points[b, j], batch.points[b, j + 1])
+        # The critical point comes with the exact clearance for little more: the safety
+        # operator will not have to ask for it again.
+        crit, clear = world.critical_points(gather(batch.points, b, j), gather(batch.points, b, j + 1))
+        scatter(batch.segments, b, j, np.column_stack([clear, clear, crit]))
         batch.objectives[open_rows, 1] = -batch.seg_clear[open_rows].min(axis=1)

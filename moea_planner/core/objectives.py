@@ -35,9 +35,9 @@ def _angle_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def _angle_between_xy(ux, uy, vx, vy) -> np.ndarray:
     """:func:`_angle_between` on separate x and y component arrays (reductions over a
     trailing axis of length 2 are slow on the batched hot path)."""
-    angle = np.degrees(np.arctan2(np.abs(ux * vy - uy * vx), ux * vx + uy * vy))
-    degenerate = ((ux == 0) & (uy == 0)) | ((vx == 0) & (vy == 0))
-    return np.where(degenerate, 0.0, angle)
+    # A zero vector makes both arguments ±0; adding +0.0 turns a −0 dot product into +0, and
+    # arctan2(+0, +0) = 0, so degenerate pairs come out 0° without a mask.
+    return np.degrees(np.arctan2(np.abs(ux * vy - uy * vx), ux * vx + uy * vy + 0.0))
 
 
 def path_length(points: np.ndarray) -> float:

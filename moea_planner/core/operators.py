@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .batch import PathBatch, splice
+from .indexing import gather, gather_field, nonzero_2d, scatter
 from .objectives import _angle_between
 from .seeding import sample_free_points
 from .world import World
@@ -98,21 +99,21 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     if bottleneck_only:
         path_min = parents.seg_clear.min(axis=1, keepdims=True)
         seg_real &= parents.seg_clear <= path_min
-    rows, segs = np.nonzero(seg_real)
-    a = parents.points[rows, segs]
-    b = parents.points[rows, segs + 1]
-    critical = parents.seg_crit[rows, segs]
+    rows, segs = nonzero_2d(seg_real)
+    a = gather(parents.points, rows, segs)
+    b = gather(parents.points, rows, segs + 1)
+    cache = gather(parents.segments, rows, segs)          # (S, 4): clear, upper, critical x, y
+    critical = cache[:, 2:]
     # The move needs each segment's exact clearance: the query that finds the critical point
     # gives it, for segments that only had bounds.
-    unknown = np.isnan(critical[:, 0]) | (parents.seg_upper[rows, segs] > parents.seg_clear[rows, segs])
+    unknown = np.isnan(critical[:, 0]) | (cache[:, 1] > cache[:, 0])
     if unknown.any():
         critical[unknown], exact = world.critical_points(a[unknown], b[unknown])
-        parents.seg_crit[rows[unknown], segs[unknown]] = critical[unknown]
-        feasible = parents.seg_clear[rows[unknown], segs[unknown]] >= 0
-        r, c = rows[unknown][feasible], segs[unknown][feasible]
-        parents.seg_clear[r, c] = parents.seg_upper[r, c] = exact[feasible]
+        feasible = cache[:, 0] >= 0
+        cache[unknown & feasible, 0] = cache[unknown & feasible, 1] = exact[feasible[unknown]]
+        scatter(parents.segments, rows[unknown], segs[unknown], cache[unknown])
     target, target_clear = grid.best_neighbour(critical)
-    improved = target_clear > np.maximum(parents.seg_clear[rows, segs], 0.0)
+    improved = target_clear > np.maximum(cache[:, 0], 0.0)
     tol = 1e-12 * float(world.extent.max())
     at_a = np.abs(critical - a).max(axis=1) <= tol
     at_b = ~at_a & (np.abs(critical - b).max(axis=1) <= tol)
@@ -124,16 +125,15 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     move_a = improved & at_a & (segs >= 1)
     move_b = improved & at_b & (segs + 1 < last)
     inside = improved & ~at_a & ~at_b
-    for sel, col in ((move_a, segs), (move_b, segs + 1)):
-        moved[rows[sel], col[sel]] = True
-        new_xy[rows[sel], col[sel]] = target[sel]
-    insert_after[rows[inside], segs[inside]] = True
-    insert_xy[rows[inside], segs[inside]] = target[inside]
     new_clear = np.full((B, K), np.nan)
     insert_clear = np.full((B, K), np.nan)
-    for sel, col, out in ((move_a, segs, new_clear), (move_b, segs + 1, new_clear),
-                          (inside, segs, insert_clear)):
-        out[rows[sel], col[sel]] = target_clear[sel]
+    for sel, col, flags, xy, clear in ((move_a, segs, moved, new_xy, new_clear),
+                                       (move_b, segs + 1, moved, new_xy, new_clear),
+                                       (inside, segs, insert_after, insert_xy, insert_clear)):
+        r, c = rows[sel], col[sel]
+        scatter(flags, r, c, True)
+        scatter(xy, r, c, target[sel])
+        scatter(clear, r, c, target_clear[sel])
     return splice(parents, moved=moved, new_xy=new_xy, insert_after=insert_after,
                   insert_xy=insert_xy, new_clear=new_clear, insert_clear=insert_clear)
 
@@ -157,14 +157,15 @@ def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
         if not active.any():
             break
         cand = active[:, None] & (columns >= current[:, None] + 2) & (columns <= last[:, None])
-        r, j = np.nonzero(cand)
+        r, j = nonzero_2d(cand)
         visible = np.zeros((B, K), bool)
         if len(r):
             free = _shortcut_within_clearance(parents, current, r, j)
-            query = np.nonzero(~free)[0]
-            free[query] = world.segments_free(parents.points[r[query], current[r[query]]],
-                                              parents.points[r[query], j[query]])
-            visible[r, j] = free
+            query = np.flatnonzero(~free)
+            rq = r[query]
+            free[query] = world.segments_free(gather(parents.points, rq, current[rq]),
+                                              gather(parents.points, rq, j[query]))
+            scatter(visible, r, j, free)
         # Farthest visible j, else the next point.
         far = np.where(visible.any(axis=1), K - 1 - np.argmax(visible[:, ::-1], axis=1), current + 1)
         nxt = np.where(active, far, current)
@@ -188,7 +189,7 @@ def _shortcut_within_clearance(batch: PathBatch, current: np.ndarray, r: np.ndar
     points = batch.points
     K = points.shape[1]
     i = current[r]
-    a, b = points[r, i], points[r, j]
+    a, b = gather(points, r, i), gather(points, r, j)
     dx, dy = (b - a).T
     length = np.hypot(dx, dy)
     rel = points[r] - a[:, None, :]                                  # (N, K, 2)
@@ -208,7 +209,7 @@ def mutation(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
     moved = np.zeros((B, K), bool)
     moved[np.arange(B), k] = True
     new_xy = parents.points.copy()
-    new_xy[np.arange(B), k] = sample_free_points(world, rng, B)
+    scatter(new_xy, np.arange(B), k, sample_free_points(world, rng, B))
     return splice(parents, moved=moved, new_xy=new_xy)
 
 
@@ -221,18 +222,18 @@ def smoothness(world: World, parents: PathBatch, rng: np.random.Generator) -> Pa
     angles[np.arange(K - 2)[None, :] >= (parents.counts - 2)[:, None]] = -1.0
     k = np.argmax(angles, axis=1) + 1
     rows = np.arange(B)
-    prev, here, nxt = parents.points[rows, k - 1], parents.points[rows, k], parents.points[rows, k + 1]
+    prev, here, nxt = (gather(parents.points, rows, k - 1), gather(parents.points, rows, k),
+                       gather(parents.points, rows, k + 1))
     t = rng.random((B, 2))
     first = prev + t[:, :1] * (here - prev)
     second = here + t[:, 1:] * (nxt - here)
     moved = np.zeros((B, K), bool)
-    moved[rows, k] = True
+    scatter(moved, rows, k, True)
     new_xy = parents.points.copy()
-    new_xy[rows, k] = first
-    insert_after = np.zeros((B, K), bool)
-    insert_after[rows, k] = True
+    scatter(new_xy, rows, k, first)
+    insert_after = moved.copy()
     insert_xy = np.zeros((B, K, 2))
-    insert_xy[rows, k] = second
+    scatter(insert_xy, rows, k, second)
     return splice(parents, moved=moved, new_xy=new_xy, insert_after=insert_after, insert_xy=insert_xy)
 
 
@@ -266,22 +267,22 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
     column = np.arange(K)[None, :]
     rotation = (column >= 1) & (column < (parents.counts - 1)[:, None])
     for parity in (1, 0):
-        rows, cols = np.nonzero(rotation & (column % 2 == parity))
+        rows, cols = nonzero_2d(rotation & (column % 2 == parity))
         if len(rows) == 0:
             continue
-        here = points[rows, cols]
-        before = points[rows, cols - 1]
-        after = points[rows, cols + 1]
+        here = gather(points, rows, cols)
+        before = gather(points, rows, cols - 1)
+        after = gather(points, rows, cols + 1)
         r = rng.random((len(rows), 2))
         v = r[:, :1] * (before - here) + r[:, 1:] * (after - here)
         cand = here + np.clip(v, -vmax, vmax)
         # Exact shortcut: if both ends of a segment move by at most d, every point of the new
         # segment lies within d of the old one, so it is free when the old segment's cached
         # clearance exceeds d (NaN or negative clearances never pass).
-        clear_before = parents.seg_clear[rows, cols - 1]
-        clear_after = parents.seg_clear[rows, cols]
-        moved_before = np.linalg.norm(before - parents.points[rows, cols - 1], axis=1)
-        moved_after = np.linalg.norm(after - parents.points[rows, cols + 1], axis=1)
+        clear_before = gather_field(parents.segments, rows, cols - 1, 0)
+        clear_after = gather_field(parents.segments, rows, cols, 0)
+        moved_before = np.linalg.norm(before - gather(parents.points, rows, cols - 1), axis=1)
+        moved_after = np.linalg.norm(after - gather(parents.points, rows, cols + 1), axis=1)
         pending = np.arange(len(rows))
         for _ in range(max_shrink_steps):
             step = np.linalg.norm(cand[pending] - here[pending], axis=1)
@@ -302,6 +303,6 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
             cand[pending] = r3 * here[pending] + (1 - r3) * cand[pending]
         cand[pending] = here[pending]
         changed = (cand != here).any(axis=1)
-        points[rows, cols] = cand
-        moved[rows[changed], cols[changed]] = True
+        scatter(points, rows, cols, cand)
+        scatter(moved, rows[changed], cols[changed], True)
     return splice(parents, moved=moved, new_xy=points)

@@ -175,21 +175,23 @@ class World:
         d = shapely.distance(self.boundary, shapely.points(points))
         return np.where(self.is_free(points), d, 0.0)
 
-    def segments_free_clearance(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Feasibility and clearance of each segment a[i]→b[i] in one pass.
+    def segments_free_clearance(self, a: np.ndarray, b: np.ndarray
+                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Feasibility, clearance and critical point of each segment a[i]→b[i] in one pass.
 
-        A segment at positive distance from the free-space boundary lies wholly on one side
-        of it, so one free endpoint proves it feasible; only segments at distance 0 (touching
-        or crossing) need the exact ``covers`` predicate. Returns ((N,) bool, (N,) float64).
+        Feasibility is decided first (``covers``, cheap); only the free segments pay for the
+        nearest-point query, which gives the clearance and the critical point (§4.2) together.
+        Returns ((N,) bool, (N,) float64, (N, 2) float64); NaN clearance and critical point
+        for segments that are not free.
         """
-        lines = _segments(a, b)
-        clearance = shapely.distance(self.boundary, lines)
-        free = np.zeros(len(clearance), bool)
-        away = clearance > 0
         a = np.asarray(a, dtype=float).reshape(-1, 2)
-        free[away] = shapely.intersects_xy(self.free, a[away, 0], a[away, 1])
-        free[~away] = shapely.covers(self.free, lines[~away])
-        return free, clearance
+        b = np.asarray(b, dtype=float).reshape(-1, 2)
+        free = shapely.covers(self.free, _segments(a, b))
+        clearance = np.full(len(a), np.nan)
+        critical = np.full((len(a), 2), np.nan)
+        if free.any():
+            critical[free], clearance[free] = self.critical_points(a[free], b[free])
+        return free, clearance, critical
 
     def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Minimum distance of each segment a[i]→b[i] to the free-space boundary, (N,) float64.
@@ -253,8 +255,10 @@ def _union(polygons) -> BaseGeometry:
 
 def _segments(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a = np.asarray(a, dtype=float).reshape(-1, 2)
-    b = np.asarray(b, dtype=float).reshape(-1, 2)
-    return shapely.linestrings(np.stack([a, b], axis=1))
+    coords = np.empty((len(a), 2, 2))
+    coords[:, 0] = a
+    coords[:, 1] = np.reshape(b, (-1, 2))
+    return shapely.linestrings(coords)
 
 
 def _array_like(value) -> bool:
