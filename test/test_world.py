@@ -155,3 +155,20 @@ def test_degenerate_border_is_an_error_without_a_warning():
             World.from_coordinates([], border=[[0, 0], [1, 1], [2, 2]])
     with pytest.raises(InvalidMapError, match="exactly one of"):
         World.from_coordinates([], bounds=[0, 0, 1, 1], border=[[0, 0], [1, 0], [0, 1]])
+
+
+def test_chords_free_equals_segments_free_on_random_chords():
+    """The obstacle-core prefilter only rejects blocked chords: same answers as covers,
+    including chords along an edge, through a vertex and grazing a corner."""
+    world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]], [[1, 7], [3, 7], [2, 9]]],
+                                   bounds=[0, 0, 10, 10])
+    rng = np.random.default_rng(3)
+    a = rng.uniform(-1, 11, (400, 2))
+    b = rng.uniform(-1, 11, (400, 2))
+    special = np.array([[[4, 3], [4, 7]], [[3, 3], [7, 7]], [[4, 4], [6, 4]], [[0, 0], [10, 10]],
+                        [[2, 2], [6 - 1e-9, 8]], [[0, 5], [10, 5]], [[0, 0], [10, 0]]], float)
+    a = np.vstack([a, special[:, 0]])
+    b = np.vstack([b, special[:, 1]])
+    expected = world.segments_free(a, b)
+    assert 0 < expected.sum() < len(a)
+    assert np.array_equal(world.chords_free(a, b), expected)

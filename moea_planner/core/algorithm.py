@@ -118,7 +118,7 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
             rows = np.nonzero(chosen)[0]
             if len(rows) == 0:
                 continue
-            parents = pop.take(rows).trimmed()    # as wide as its longest path, not POP's
+            parents = pop.take(rows)    # as wide as its longest path, not POP's
             children = _apply(name, world, parents, rng, config, grid)
             if name == "safety":  # keep the critical points and clearances it computed
                 pop.segments[rows, :parents.width - 1] = parents.segments
@@ -140,7 +140,8 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
         candidates = PathBatch.concat([pop.take(pop_ok)] + newpop)
         settle_safety(world, candidates, rep.members.objectives)
         # POP's rows stay in POP: keep what settling learnt about them.
-        pop.segments[pop_ok] = candidates.segments[:len(pop_ok), :pop.width - 1]
+        settled = min(candidates.width, pop.width) - 1      # beyond: padding in these rows
+        pop.segments[pop_ok, :settled] = candidates.segments[:len(pop_ok), :settled]
         pop.objectives[pop_ok] = candidates.objectives[:len(pop_ok)]
         rep.update(candidates, rng)
         pop = pop.trimmed()

@@ -103,9 +103,14 @@ class PathBatch:
         return self.points.shape[1]
 
     def take(self, rows) -> "PathBatch":
-        """Copy of the given rows (index array or boolean mask)."""
-        return PathBatch(self.points[rows], self.counts[rows], self.segments[rows],
-                         self.objectives[rows])
+        """Copy of the given rows (index array or boolean mask), as wide as the longest of
+        them needs (one copy: the column slice goes with the row selection)."""
+        counts = self.counts[rows]
+        width = max(int(counts.max()) if len(counts) else 2, 2)
+        if width < self.width:
+            return PathBatch(self.points[rows, :width], counts, self.segments[rows, :width - 1],
+                             self.objectives[rows])
+        return PathBatch(self.points[rows], counts, self.segments[rows], self.objectives[rows])
 
     def put(self, rows: np.ndarray, other: "PathBatch") -> None:
         """Overwrite ``rows`` with the rows of ``other`` (widening self if needed)."""
@@ -193,7 +198,8 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
     """
     if removed is None and insert_after is None:
         if moved is None:
-            return batch.take(np.arange(len(batch)))
+            return PathBatch(batch.points.copy(), batch.counts.copy(), batch.segments.copy(),
+                             batch.objectives.copy())
         return _move(batch, moved, new_xy, new_clear)
     if moved is None and insert_after is None:
         return _remove(batch, removed)

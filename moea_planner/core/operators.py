@@ -163,8 +163,8 @@ def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
             free = _shortcut_within_clearance(parents, current, r, j)
             query = np.flatnonzero(~free)
             rq = r[query]
-            free[query] = world.segments_free(gather(parents.points, rq, current[rq]),
-                                              gather(parents.points, rq, j[query]))
+            free[query] = world.chords_free(gather(parents.points, rq, current[rq]),
+                                            gather(parents.points, rq, j[query]))
             scatter(visible, r, j, free)
         # Farthest visible j, else the next point.
         far = np.where(visible.any(axis=1), K - 1 - np.argmax(visible[:, ::-1], axis=1), current + 1)

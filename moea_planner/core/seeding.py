@@ -117,7 +117,7 @@ def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
             keep = (_tangent_xy(dx, dy, px[i], py[i], nx[i], ny[i])
                     & _tangent_xy(dx, dy, px[j], py[j], nx[j], ny[j]))
             i, j = i[keep], j[keep]
-            visible = world.segments_free(verts[i], verts[j])
+            visible = world.chords_free(verts[i], verts[j])
             edges_i.append(i[visible])
             edges_j.append(j[visible])
         empty = np.empty(0, np.int64)
@@ -146,7 +146,7 @@ def shortest_path(world: World, start: np.ndarray, goal: np.ndarray) -> np.ndarr
     k = np.tile(np.arange(len(verts)), 2)
     tangent = _tangent(verts[k], nodes[ends], prevs[k], nexts[k])
     ends, k = ends[tangent], k[tangent]
-    visible = world.segments_free(nodes[ends], verts[k])
+    visible = world.chords_free(nodes[ends], verts[k])
     i = np.concatenate([ends[visible], vi + 2])
     j = np.concatenate([k[visible] + 2, vj + 2])
     weights = np.linalg.norm(nodes[i] - nodes[j], axis=1)
@@ -281,7 +281,7 @@ def _shortcut_keeping_clearance(world: World, path: np.ndarray) -> np.ndarray:
     while i < last:
         js = np.arange(last, i, -1)
         a = np.repeat(path[i][None], len(js), axis=0)
-        ok = world.segments_free(a, path[js])
+        ok = world.chords_free(a, path[js])
         ok[ok] = world.segment_clearance(a[ok], path[js][ok]) >= target
         ok[-1] = True  # the original segment i -> i+1
         i = int(js[np.argmax(ok)])

@@ -44,6 +44,11 @@ _BUFFER_QUAD_SEGS = 4
 _BUFFER_SCALE = 1.0 / math.cos(math.pi / (4 * _BUFFER_QUAD_SEGS))
 
 
+#: Depth (fraction of the map extent) below which a point of an obstacle counts as its core
+#: in :meth:`World.chords_free`: far above rounding error, far below any clearance that matters.
+_CORE_HAIR = 1e-6
+
+
 class MapWarning(UserWarning):
     """An input polygon was skipped or repaired (the message says which one and why)."""
 
@@ -98,6 +103,7 @@ class World:
         for component in self.components:
             shapely.prepare(component)
         self._cache: dict = {}
+        self._core = None                # see _obstacle_core
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -165,6 +171,33 @@ class World:
     def segments_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each segment a[i]→b[i] is covered by the free space. (N, 2), (N, 2) -> (N,) bool."""
         return shapely.covers(self.free, _segments(a, b))
+
+    def chords_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """:meth:`segments_free`, faster when most segments are blocked (long chords across the
+        map: shortcuts, visibility-graph edges). (N, 2), (N, 2) -> (N,) bool.
+
+        A segment that meets the obstacles' *core* — everything outside the free space
+        eroded by a hair, so strictly inside an obstacle or beyond the border — enters an
+        obstacle: a cheap prepared ``intersects`` rejects it. Only the others, free ones and
+        ones grazing an obstacle within the hair, need the exact ``covers``.
+        """
+        lines = _segments(a, b)
+        free = np.zeros(len(lines), bool)
+        maybe = ~shapely.intersects(self._obstacle_core(), lines)
+        free[maybe] = shapely.covers(self.free, lines[maybe])
+        return free
+
+    def _obstacle_core(self) -> BaseGeometry:
+        """Points at least a hair (1e-6 of the map extent) inside the complement of the
+        free space, prepared (built on first use). The negative buffer approximates its arcs
+        by chords, which stay at least hair · cos(π/8) > 0 deep: the core never reaches the
+        free space."""
+        if self._core is None:
+            hair = _CORE_HAIR * float(self.extent.max())
+            outside = box(*self.bounds).buffer(10 * hair, join_style="mitre").difference(self.free)
+            self._core = outside.buffer(-hair, quad_segs=2)
+            shapely.prepare(self._core)
+        return self._core
 
     def point_clearance(self, points: np.ndarray) -> np.ndarray:
         """Distance of each point to the nearest obstacle or the border; 0 outside free space.
