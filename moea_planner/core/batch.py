@@ -10,7 +10,8 @@ changed (map units throughout):
 * ``seg_clear`` (B, K−1): the segment's clearance, or a lower bound of it;
 * ``seg_upper`` (B, K−1): an upper bound of the clearance; equal to ``seg_clear`` when the
   clearance is known exactly. Both are NaN when nothing is known, ``INFEASIBLE`` when the
-  segment enters an obstacle or leaves the border, +inf for padding;
+  segment enters an obstacle or leaves the border, 0 and +inf when it is known to be free but
+  its clearance was never measured, +inf for padding;
 * ``seg_crit`` (B, K−1, 2): the segment's critical point (§4.2), NaN = not yet computed.
 
 Edits go through :func:`splice`. A segment whose endpoints are unchanged consecutive points
@@ -40,6 +41,8 @@ INFEASIBLE = -1.0
 #: Layout of the per-segment cache: [clearance or lower bound, upper bound, critical x, y].
 _UNKNOWN = np.array([np.nan, np.nan, np.nan, np.nan])
 _PADDING = np.array([np.inf, np.inf, np.nan, np.nan])
+_FREE_UNMEASURED = np.array([0.0, np.inf, np.nan, np.nan])     # free, clearance in [0, inf)
+_BLOCKED = np.array([INFEASIBLE, INFEASIBLE, np.nan, np.nan])
 
 
 @dataclass
@@ -366,9 +369,11 @@ def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.n
 def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np.ndarray:
     """Fill the clearance caches and objectives of every row; return feasibility (B,) bool.
 
-    Segments with nothing cached get one vectorised feasibility + clearance query; segments
-    holding bounds with a positive lower bound are already known to be free. Length and
-    smoothness are exact. With ``exact_safety`` the safety objective is made exact by
+    Segments with nothing cached get one vectorised feasibility query (``covers``); a free
+    one is then known only to have clearance in [0, ∞) until :func:`settle_safety` needs its
+    value (most children are dominated, and it is never measured); segments holding bounds
+    with a positive lower bound are already known to be free. Length and smoothness are
+    exact. With ``exact_safety`` the safety objective is made exact by
     :func:`settle_safety`; without, rows whose minimum clearance is not yet pinned down get
     the pessimistic safety −min(lower bounds) until ``settle_safety`` runs. Infeasible rows
     get NaN objectives.
@@ -378,10 +383,10 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
         b, j = nonzero_2d(unknown)
         a_pts, b_pts = gather(batch.points, b, j), gather(batch.points, b, j + 1)
         # A zero-length segment has no heading; such a child is discarded like a colliding one.
-        free, clear, crit = world.segments_free_clearance(a_pts, b_pts)
+        free = world.segments_free(a_pts, b_pts)
         free &= (a_pts != b_pts).any(axis=1)
-        clear = np.where(free, clear, INFEASIBLE)
-        scatter(batch.segments, b, j, np.column_stack([clear, clear, crit]))
+        cache = np.where(free[:, None], _FREE_UNMEASURED, _BLOCKED)
+        scatter(batch.segments, b, j, cache)
     feasible = ~(batch.seg_clear < 0).any(axis=1)
     length, smooth = batch_length_smoothness(batch.points, batch.counts)
     batch.objectives = np.column_stack([length, -batch.seg_clear.min(axis=1), smooth])

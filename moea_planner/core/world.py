@@ -208,24 +208,6 @@ class World:
         d = shapely.distance(self.boundary, shapely.points(points))
         return np.where(self.is_free(points), d, 0.0)
 
-    def segments_free_clearance(self, a: np.ndarray, b: np.ndarray
-                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Feasibility, clearance and critical point of each segment a[i]→b[i] in one pass.
-
-        Feasibility is decided first (``covers``, cheap); only the free segments pay for the
-        nearest-point query, which gives the clearance and the critical point (§4.2) together.
-        Returns ((N,) bool, (N,) float64, (N, 2) float64); NaN clearance and critical point
-        for segments that are not free.
-        """
-        a = np.asarray(a, dtype=float).reshape(-1, 2)
-        b = np.asarray(b, dtype=float).reshape(-1, 2)
-        free = shapely.covers(self.free, _segments(a, b))
-        clearance = np.full(len(a), np.nan)
-        critical = np.full((len(a), 2), np.nan)
-        if free.any():
-            critical[free], clearance[free] = self.critical_points(a[free], b[free])
-        return free, clearance, critical
-
     def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Minimum distance of each segment a[i]→b[i] to the free-space boundary, (N,) float64.
 
