@@ -311,7 +311,7 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
     """
     K = batch.width
     left, right = key[:, :-1], key[:, 1:]
-    source = np.clip(left // 2, 0, K - 2)                     # the original segment j
+    source = np.minimum(np.maximum(left // 2, 0), K - 2)      # the original segment j
     unchanged = (left >= 0) & (left % 2 == 0) & (right == left + 2) & fixed[:, :-1] & fixed[:, 1:]
     derived = ((left >= 0) & (right > left) & (right <= 2 * source + 2) & ~unchanged
                & (left // 2 < (batch.counts - 1)[:, None]))
@@ -343,26 +343,30 @@ def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarr
     (feasibility unproved) or the segment has zero length."""
     a0, a1 = gather(batch.points, b, s), gather(batch.points, b, s + 1)   # the parent segment
     old = gather(batch.segments, b, s)
-    away = _point_segment_distance(np.stack([p0, p1]), a0, a1).max(axis=0)
+    abx, aby = a1[:, 0] - a0[:, 0], a1[:, 1] - a0[:, 1]
+    denom = abx * abx + aby * aby
+    denom = np.where(denom > 0, denom, 1.0)
+    away = np.maximum(_distance_to_segment(p0, a0, abx, aby, denom),
+                      _distance_to_segment(p1, a0, abx, aby, denom))
     lower = old[:, 0] - away
-    shift = np.maximum(np.hypot(*(p0 - a0).T), np.hypot(*(p1 - a1).T))
+    d0, d1 = p0 - a0, p1 - a1
+    shift = np.maximum(np.hypot(d0[:, 0], d0[:, 1]), np.hypot(d1[:, 0], d1[:, 1]))
     upper = np.where(ends, old[:, 1] + shift, np.inf)
     if point_clear is not None:
         upper = np.fmin(upper, point_clear)
-    out = np.tile(_UNKNOWN, (len(b), 1))
+    out = np.full((len(b), 4), np.nan)
     ok = (lower > 0) & (p0 != p1).any(axis=1)
     out[ok, 0] = lower[ok]
     out[ok, 1] = np.maximum(upper[ok], lower[ok])
     return out
 
 
-def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance of points p[..., i, :] to the segments a[i]→b[i]: p (..., N, 2), a and b
-    (N, 2) -> (..., N)."""
-    abx, aby = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    apx, apy = p[..., 0] - a[:, 0], p[..., 1] - a[:, 1]
-    denom = abx * abx + aby * aby
-    t = np.clip((apx * abx + apy * aby) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+def _distance_to_segment(p: np.ndarray, a: np.ndarray, abx: np.ndarray, aby: np.ndarray,
+                         denom: np.ndarray) -> np.ndarray:
+    """Distance of each point p[i] (N, 2) to the segment from a[i] (N, 2) along (abx, aby)[i],
+    where denom[i] is the squared segment length (1 for a zero-length one), (N,)."""
+    apx, apy = p[:, 0] - a[:, 0], p[:, 1] - a[:, 1]
+    t = np.minimum(np.maximum((apx * abx + apy * aby) / denom, 0.0), 1.0)
     return np.hypot(apx - t * abx, apy - t * aby)
 
 

@@ -76,7 +76,8 @@ def batch_length_smoothness(points: np.ndarray, counts: np.ndarray) -> tuple[np.
     Returns:
         length (B,) map units, smoothness (B,) degrees.
     """
-    dx, dy = np.diff(points[..., 0], axis=1), np.diff(points[..., 1], axis=1)   # (B, K-1)
+    x, y = points[..., 0], points[..., 1]
+    dx, dy = x[:, 1:] - x[:, :-1], y[:, 1:] - y[:, :-1]                          # (B, K-1)
     length = np.hypot(dx, dy).sum(axis=1)
     angles = _angle_between_xy(dx[:, :-1], dy[:, :-1], dx[:, 1:], dy[:, 1:])  # padding gives 0
     n_rotation = counts - 2

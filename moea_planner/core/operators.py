@@ -62,7 +62,8 @@ class SafetyGrid:
 
         points (S, 2) -> centres (S, 2), clearance (S,) (ties: the first in _NEIGHBOURS order).
         """
-        index = np.clip(np.floor((points - self.origin) / self.size), 0, self.cells - 1).astype(np.int64)
+        index = np.minimum(np.maximum(np.floor((points - self.origin) / self.size), 0),
+                           self.cells - 1).astype(np.int64)
         cell = (index[:, 0] + 1) * self._stride + index[:, 1] + 1
         neighbours = cell[:, None] + self._offsets[None, :]     # (S, 8) flat indices
         values = self._clearance[neighbours]
@@ -275,17 +276,17 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
         after = gather(points, rows, cols + 1)
         r = rng.random((len(rows), 2))
         v = r[:, :1] * (before - here) + r[:, 1:] * (after - here)
-        cand = here + np.clip(v, -vmax, vmax)
+        cand = here + np.minimum(np.maximum(v, -vmax), vmax)
         # Exact shortcut: if both ends of a segment move by at most d, every point of the new
         # segment lies within d of the old one, so it is free when the old segment's cached
         # clearance exceeds d (NaN or negative clearances never pass).
         clear_before = gather_field(parents.segments, rows, cols - 1, 0)
         clear_after = gather_field(parents.segments, rows, cols, 0)
-        moved_before = np.linalg.norm(before - gather(parents.points, rows, cols - 1), axis=1)
-        moved_after = np.linalg.norm(after - gather(parents.points, rows, cols + 1), axis=1)
+        moved_before = _norms(before - gather(parents.points, rows, cols - 1))
+        moved_after = _norms(after - gather(parents.points, rows, cols + 1))
         pending = np.arange(len(rows))
         for _ in range(max_shrink_steps):
-            step = np.linalg.norm(cand[pending] - here[pending], axis=1)
+            step = _norms(cand[pending] - here[pending])
             ok = ((clear_before[pending] > np.maximum(step, moved_before[pending]))
                   & (clear_after[pending] > np.maximum(step, moved_after[pending])))
             exact = pending[~ok]
@@ -306,3 +307,9 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
         scatter(points, rows, cols, cand)
         scatter(moved, rows[changed], cols[changed], True)
     return splice(parents, moved=moved, new_xy=points)
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Euclidean length of each row of v (N, 2): ``np.linalg.norm(v, axis=1)``, bit for bit,
+    without its generic-axis overhead."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])
