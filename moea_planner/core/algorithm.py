@@ -125,10 +125,11 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
             ok = evaluate(world, children, exact_safety=False)   # settled below
             evaluations += len(rows)
             good = np.nonzero(ok)[0]
+            feasible_children = children if len(good) == len(rows) else children.take(good)
             if name == "position_update":
-                pop.put(rows[good], children.take(good))
+                pop.put(rows[good], feasible_children)
             else:
-                newpop.append(children.take(good))
+                newpop.append(feasible_children)
             bad = rows[~ok]
             if len(bad):
                 pop.put(bad, rep.members.take(rep.select(rng, len(bad))))

@@ -274,20 +274,20 @@ def _splice(batch: PathBatch, moved, new_xy, removed, insert_after, insert_xy, n
     fixed = np.zeros((B, width), bool)                        # an unmoved original point
     point_clear = np.full((B, width), np.nan)                 # known clearance of the point
     # Flat indices: ``source`` into the parents' (B, K), ``target`` into the output (B, width).
-    source = np.flatnonzero(keep)
+    source = keep.reshape(-1).nonzero()[0]
     row, j = np.divmod(source, K)
     target = row * width + pos_point.reshape(-1)[source]
-    scatter(points, row, target - row * width, np.take(src_points.reshape(-1, 2), source, axis=0))
+    scatter(points, row, target - row * width, src_points.reshape(-1, 2).take(source, axis=0))
     key.reshape(-1)[target] = 2 * j
     fixed.reshape(-1)[target] = ~moved.reshape(-1)[source]
     if new_clear is not None:
         point_clear.reshape(-1)[target] = np.where(moved, new_clear, np.nan).reshape(-1)[source]
     if insert_after.any():
-        source = np.flatnonzero(insert_after)
+        source = insert_after.reshape(-1).nonzero()[0]
         row, j = np.divmod(source, K)
         target = row * width + pos_insert.reshape(-1)[source]
         scatter(points, row, target - row * width,
-                np.take(insert_xy.reshape(-1, 2), source, axis=0))
+                insert_xy.reshape(-1, 2).take(source, axis=0))
         key.reshape(-1)[target] = 2 * j + 1
         if insert_clear is not None:
             point_clear.reshape(-1)[target] = insert_clear.reshape(-1)[source]
@@ -319,7 +319,7 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
     segments = np.where(unchanged[..., None], old, _UNKNOWN)
     if derived.any():
         W = key.shape[1]
-        flat = np.flatnonzero(derived)                 # into (B, W-1)
+        flat = derived.reshape(-1).nonzero()[0]                 # into (B, W-1)
         b, j = np.divmod(flat, W - 1)
         at = b * W + j                                 # its first point, into (B, W)
         key_left, key_right = key.reshape(-1)[at], key.reshape(-1)[at + 1]
@@ -328,8 +328,8 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
         xy = points.reshape(-1, 2)
         clear = point_clear.reshape(-1)
         scatter(segments, b, j, _derived_bounds(
-            batch, b, source.reshape(-1)[flat], np.take(xy, at, axis=0),
-            np.take(xy, at + 1, axis=0), ends, np.fmin(clear[at], clear[at + 1])))
+            batch, b, source.reshape(-1)[flat], xy.take(at, axis=0),
+            xy.take(at + 1, axis=0), ends, np.fmin(clear[at], clear[at + 1])))
     return segments
 
 
@@ -393,8 +393,11 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
         scatter(batch.segments, b, j, cache)
     feasible = ~(batch.seg_clear < 0).any(axis=1)
     length, smooth = batch_length_smoothness(batch.points, batch.counts)
-    batch.objectives = np.column_stack([length, -batch.seg_clear.min(axis=1), smooth])
-    batch.objectives[~feasible] = np.nan
+    objectives = np.empty((len(batch), 3))
+    objectives[:, 0], objectives[:, 2] = length, smooth
+    np.negative(batch.seg_clear.min(axis=1), out=objectives[:, 1])
+    objectives[~feasible] = np.nan
+    batch.objectives = objectives
     if exact_safety:
         settle_safety(world, batch)
     return feasible
@@ -440,5 +443,8 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
         # The critical point comes with the exact clearance for little more: the safety
         # operator will not have to ask for it again.
         crit, clear = world.critical_points(gather(batch.points, b, j), gather(batch.points, b, j + 1))
-        scatter(batch.segments, b, j, np.column_stack([clear, clear, crit]))
+        exact = np.empty((len(b), 4))
+        exact[:, 0] = exact[:, 1] = clear
+        exact[:, 2:] = crit
+        scatter(batch.segments, b, j, exact)
         batch.objectives[open_rows, 1] = -batch.seg_clear[open_rows].min(axis=1)

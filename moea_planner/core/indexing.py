@@ -14,8 +14,8 @@ import numpy as np
 
 def gather(arr: np.ndarray, b: np.ndarray, j: np.ndarray) -> np.ndarray:
     """``arr[b, j]`` for index arrays ``b``, ``j`` into the first two axes of ``arr``."""
-    B, K = arr.shape[:2]
-    return np.take(arr.reshape((B * K,) + arr.shape[2:]), b * K + j, axis=0)
+    shape = arr.shape
+    return arr.reshape((shape[0] * shape[1],) + shape[2:]).take(b * shape[1] + j, axis=0)
 
 
 def scatter(arr: np.ndarray, b: np.ndarray, j: np.ndarray, values) -> None:
@@ -56,4 +56,4 @@ def scatter_field(arr: np.ndarray, b: np.ndarray, j: np.ndarray, field: int, val
 
 def nonzero_2d(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``np.nonzero`` of a 2-D mask (row and column indices), through the flat indices."""
-    return np.divmod(np.flatnonzero(mask), mask.shape[1])
+    return np.divmod(mask.reshape(-1).nonzero()[0], mask.shape[1])
