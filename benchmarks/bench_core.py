@@ -15,6 +15,7 @@ upper bound for every path's safety.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import statistics
@@ -38,6 +39,21 @@ def achievable_clearance(world, start, goal) -> float:
     """Largest clearance any start→goal path can keep: bisection on the eroded free space
     with fine arcs (64 segments per quarter circle) to 1e-5 relative."""
     return clearance_bottleneck(world, start, goal, rel_tol=1e-5, quad_segs=64)[0]
+
+
+def reference_loop_s() -> float:
+    """Seconds for a fixed pure-Python workload (10^7 integer additions), best of 3: how fast
+    the machine runs right now. This VM's speed changes by tens of percent from minute to
+    minute; printing it before and after the runs lets figures from different runs be
+    compared."""
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        total = 0
+        for i in range(10_000_000):
+            total += i
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def scenarios(maps_dir: Path):
@@ -66,6 +82,7 @@ def main(argv=None) -> int:
           f"Python {platform.python_version()}, numpy {np.__version__}, shapely {shapely.__version__}")
     print(f"# config: population {config.population_size} x generations {config.generations}, "
           f"safest_seed={config.safest_seed}, safety_bottleneck_only={config.safety_bottleneck_only}; seeds 0..{args.seeds - 1}")
+    print(f"# machine speed: reference loop {reference_loop_s():.3f} s before the runs")
     header = (f"{'scenario':<16}{'median s':>9}{'min s':>8}{'max s':>8}{'gen/s':>7}{'seed ms':>9}"
               f"{'set':>6}{'len/exact':>11}{'clear/achv':>11}{'HV':>8}")
     print(header)
@@ -90,6 +107,8 @@ def main(argv=None) -> int:
               f"{100 / med:>7.0f}{1e3 * statistics.median(seeds):>9.1f}{statistics.median(sizes):>6.0f}"
               f"{max(lens):>11.5f}{min(clears):>11.4f}{hv}")
     print("-" * len(header))
+    print(f"# machine speed: reference loop {reference_loop_s():.3f} s after the runs "
+          "(10^7 CPython integer additions, best of 3; lower is faster)")
     print("# len/exact: worst seed's best length over the exact shortest path (target <= 1.005)")
     print("# clear/achv: worst seed's best clearance over the achievable clearance (target >= 0.95)")
     print("# HV: median hypervolume, paper Table 4 reference points (as docs/benchmarks.md); "
