@@ -8,6 +8,7 @@ import pytest
 from moea_planner.core import (EndpointInvalidError, GoalOccupiedError, GoalOutsideError,
                                InvalidMapError, MapWarning, NoValidPathError, StartOccupiedError,
                                StartOutsideError, World)
+from moea_planner.core import world as world_module
 
 from core_worlds import independent_path_free, square_world, u_world
 
@@ -157,9 +158,12 @@ def test_degenerate_border_is_an_error_without_a_warning():
         World.from_coordinates([], bounds=[0, 0, 1, 1], border=[[0, 0], [1, 0], [0, 1]])
 
 
-def test_chords_free_equals_segments_free_on_random_chords():
+@pytest.mark.parametrize("core_vertex_limit", [50_000, 0])
+def test_chords_free_equals_segments_free_on_random_chords(core_vertex_limit, monkeypatch):
     """The obstacle-core prefilter only rejects blocked chords: same answers as covers,
-    including chords along an edge, through a vertex and grazing a corner."""
+    including chords along an edge, through a vertex and grazing a corner; also without a
+    core (free spaces above the vertex limit), where covers decides everything."""
+    monkeypatch.setattr(world_module, "_CORE_MAX_VERTICES", core_vertex_limit)
     world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]], [[1, 7], [3, 7], [2, 9]]],
                                    bounds=[0, 0, 10, 10])
     rng = np.random.default_rng(3)

@@ -48,6 +48,9 @@ _BUFFER_SCALE = 1.0 / math.cos(math.pi / (4 * _BUFFER_QUAD_SEGS))
 #: in :meth:`World.chords_free`: far above rounding error, far below any clearance that matters.
 _CORE_HAIR = 1e-6
 
+#: Free spaces with more vertices than this get no obstacle core (see World._obstacle_core).
+_CORE_MAX_VERTICES = 50_000
+
 
 class MapWarning(UserWarning):
     """An input polygon was skipped or repaired (the message says which one and why)."""
@@ -193,9 +196,14 @@ class World:
         by chords, which stay at least hair · cos(π/8) > 0 deep: the core never reaches the
         free space."""
         if self._core is None:
-            hair = _CORE_HAIR * float(self.extent.max())
-            outside = box(*self.bounds).buffer(10 * hair, join_style="mitre").difference(self.free)
-            self._core = outside.buffer(-hair, quad_segs=2)
+            if shapely.get_num_coordinates(self.free) > _CORE_MAX_VERTICES:
+                # Eroding costs ~1.5 s at 250 000 vertices (a 4000² occupancy grid): there the
+                # visibility graph dominates anyway, and an empty core leaves covers to decide.
+                self._core = Polygon()
+            else:
+                hair = _CORE_HAIR * float(self.extent.max())
+                outside = box(*self.bounds).buffer(10 * hair, join_style="mitre").difference(self.free)
+                self._core = outside.buffer(-hair, quad_segs=2)
             shapely.prepare(self._core)
         return self._core
 
