@@ -418,27 +418,26 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
     sharper and fewer segments stay loose); then all remaining loose segments are queried.
     (Potholes E, one run: 89 000 queries with 0 rounds, 40 000 with 1, 27 000 with 3.)
     """
-    pending = ~np.isnan(batch.objectives).any(axis=1)          # feasible rows not yet settled
+    # Rows still open (feasible, with segments that may hold the minimum, not yet beaten):
+    # a row leaves for good once it has no loose segment, since only querying its own
+    # segments changes its bounds.
+    open_rows = np.nonzero(~np.isnan(batch.objectives).any(axis=1))[0]
     for round_ in range(rounds + 1):
-        ceiling = batch.seg_upper.min(axis=1)
-        loose = ((batch.seg_upper > batch.seg_clear) & (batch.seg_clear < ceiling[:, None])
-                 & pending[:, None])
-        open_rows = np.nonzero(loose.any(axis=1))[0]
+        lower, upper = batch.seg_clear[open_rows], batch.seg_upper[open_rows]
+        ceiling = upper.min(axis=1)
+        loose = (upper > lower) & (lower < ceiling[:, None])
+        still = loose.any(axis=1)
+        if dominators is not None and len(dominators) and still.any():
+            best_case = batch.objectives[open_rows[still]]
+            best_case[:, 1] = -ceiling[still]
+            still[still] = ~dominated_by(best_case, dominators)    # beaten: settled enough
+        open_rows, loose, lower = open_rows[still], loose[still], lower[still]
         if len(open_rows) == 0:
             return
-        if dominators is not None and len(dominators):
-            best_case = batch.objectives[open_rows].copy()
-            best_case[:, 1] = -ceiling[open_rows]
-            beaten = dominated_by(best_case, dominators)
-            pending[open_rows[beaten]] = False        # settled as far as it matters
-            open_rows = open_rows[~beaten]
-            if len(open_rows) == 0:
-                return
         if round_ < rounds:
-            lowest = np.where(loose[open_rows], batch.seg_clear[open_rows], np.inf).argmin(axis=1)
-            b, j = open_rows, lowest
+            b, j = open_rows, np.where(loose, lower, np.inf).argmin(axis=1)
         else:
-            b, j = nonzero_2d(loose[open_rows])
+            b, j = nonzero_2d(loose)
             b = open_rows[b]
         # The critical point comes with the exact clearance for little more: the safety
         # operator will not have to ask for it again.
