@@ -404,7 +404,7 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
 
 
 def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None = None,
-                  rounds: int = 3) -> None:
+                  rounds: int = 1) -> None:
     """Make the safety objective of the evaluated feasible rows exact, in place.
 
     A row's minimum clearance lies between the least lower bound and the least upper bound
@@ -416,7 +416,11 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
     first ``rounds`` rounds queries only the loose segment with the lowest lower bound of each
     row (the likeliest minimum: its exact value lowers the ceiling, so the dominance test gets
     sharper and fewer segments stay loose); then all remaining loose segments are queried.
-    (Potholes E, one run: 89 000 queries with 0 rounds, 40 000 with 1, 27 000 with 3.)
+    Potholes E, seed 1, one run: with 0 rounds settling queries 91 000 segments and the safety
+    operator 19 000 more (the query also caches each critical point); with 1 round 44 000 +
+    49 000; with 3 rounds 31 000 + 56 000. One round costs the fewest instructions
+    (callgrind, 30 generations: 1 947 M / 1 897 M / 1 946 M): every round is another pass over
+    the open rows.
     """
     # Rows still open (feasible, with segments that may hold the minimum, not yet beaten):
     # a row leaves for good once it has no loose segment, since only querying its own
