@@ -177,6 +177,7 @@ class PathBatch:
         return PathBatch(points, np.concatenate([b.counts for b in batches]), segments,
                          np.concatenate([b.objectives for b in batches]))
 
+
 def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndarray | None = None,
            removed: np.ndarray | None = None, insert_after: np.ndarray | None = None,
            insert_xy: np.ndarray | None = None, new_clear: np.ndarray | None = None,
@@ -276,8 +277,9 @@ def _splice(batch: PathBatch, moved, new_xy, removed, insert_after, insert_xy, n
     # Flat indices: ``source`` into the parents' (B, K), ``target`` into the output (B, width).
     source = keep.reshape(-1).nonzero()[0]
     row, j = np.divmod(source, K)
-    target = row * width + pos_point.reshape(-1)[source]
-    scatter(points, row, target - row * width, src_points.reshape(-1, 2).take(source, axis=0))
+    out_col = pos_point.reshape(-1)[source]
+    target = row * width + out_col
+    scatter(points, row, out_col, src_points.reshape(-1, 2).take(source, axis=0))
     key.reshape(-1)[target] = 2 * j
     fixed.reshape(-1)[target] = ~moved.reshape(-1)[source]
     if new_clear is not None:
@@ -285,9 +287,9 @@ def _splice(batch: PathBatch, moved, new_xy, removed, insert_after, insert_xy, n
     if insert_after.any():
         source = insert_after.reshape(-1).nonzero()[0]
         row, j = np.divmod(source, K)
-        target = row * width + pos_insert.reshape(-1)[source]
-        scatter(points, row, target - row * width,
-                insert_xy.reshape(-1, 2).take(source, axis=0))
+        out_col = pos_insert.reshape(-1)[source]
+        target = row * width + out_col
+        scatter(points, row, out_col, insert_xy.reshape(-1, 2).take(source, axis=0))
         key.reshape(-1)[target] = 2 * j + 1
         if insert_clear is not None:
             point_clear.reshape(-1)[target] = insert_clear.reshape(-1)[source]

@@ -72,11 +72,9 @@ class Repository:
 
     def _crowded_removals(self, cells: np.ndarray, excess: int, rng: np.random.Generator) -> np.ndarray:
         """Indices of ``excess`` members removed one at a time by the crowding roulette."""
-        cell_ids, inverse, counts = np.unique(cells, return_inverse=True, return_counts=True)
-        # Members grouped by cell: cell c holds order[first[c] : first[c] + counts[c]]; a removed
-        # member is swapped with its cell's last one, so the live members stay contiguous.
-        order = np.argsort(inverse, kind="stable")
-        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        # A removed member is swapped with its cell's last one, so the live members of each
+        # cell stay contiguous in ``order``.
+        order, first, counts = _members_by_cell(cells)
         counts = counts.astype(np.int64)
         removed = np.empty(excess, np.int64)
         for k in range(excess):
@@ -98,16 +96,21 @@ class _SparseRoulette:
     times, so the wheel is built once per update."""
 
     def __init__(self, cells: np.ndarray):
-        _, inverse, counts = np.unique(cells, return_inverse=True, return_counts=True)
-        fitness = 1.0 / counts
+        self.order, self.first, self.counts = _members_by_cell(cells)
+        fitness = 1.0 / self.counts
         # The wheel of Generator.choice(p=fitness / fitness.sum()), without its checks on p.
         cdf = np.cumsum(fitness / fitness.sum())
         self.cdf = cdf / cdf[-1]
-        self.counts = counts
-        self.order = np.argsort(inverse, kind="stable")        # members grouped by cell
-        self.first = np.concatenate([[0], np.cumsum(counts)[:-1]])
 
     def draw(self, rng: np.random.Generator, size: int) -> np.ndarray:
         chosen_cells = np.searchsorted(self.cdf, rng.random(size), side="right")
         offsets = (rng.random(size) * self.counts[chosen_cells]).astype(np.int64)
         return self.order[self.first[chosen_cells] + offsets]
+
+
+def _members_by_cell(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Members grouped by occupied grid cell: cell c (in ascending cell id) holds members
+    ``order[first[c] : first[c] + counts[c]]`` in index order. cells (M,) -> three arrays."""
+    _, inverse, counts = np.unique(cells, return_inverse=True, return_counts=True)
+    return (np.argsort(inverse, kind="stable"), np.concatenate([[0], np.cumsum(counts)[:-1]]),
+            counts)
