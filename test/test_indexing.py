@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from moea_planner.core.indexing import gather, gather_field, nonzero_2d, scatter, scatter_field
+from moea_planner.core.indexing import gather, gather_field, nonzero_2d, scatter
 
 
 @pytest.mark.parametrize("tail", [(), (2,), (4,), (3,)])
@@ -31,13 +31,11 @@ def test_scatter_into_a_non_contiguous_view_still_writes_through():
     assert np.count_nonzero(base) == 4
 
 
-def test_field_access_and_nonzero_2d():
+def test_field_gather_and_nonzero_2d():
     rng = np.random.default_rng(1)
     arr = rng.random((4, 5, 4))
     b, j = np.array([0, 3, 2]), np.array([4, 0, 2])
     assert np.array_equal(gather_field(arr, b, j, 1), arr[b, j, 1])
-    scatter_field(arr, b, j, 3, np.array([7.0, 8.0, 9.0]))
-    assert arr[b, j, 3].tolist() == [7.0, 8.0, 9.0]
     mask = rng.random((4, 5)) < 0.5
     for ours, numpy_s in zip(nonzero_2d(mask), np.nonzero(mask)):
         assert np.array_equal(ours, numpy_s)

@@ -45,15 +45,6 @@ def gather_field(arr: np.ndarray, b: np.ndarray, j: np.ndarray, field: int) -> n
     return arr.reshape(-1)[(b * K + j) * F + field]
 
 
-def scatter_field(arr: np.ndarray, b: np.ndarray, j: np.ndarray, field: int, values) -> None:
-    """``arr[b, j, field] = values`` in place for a C-contiguous (B, K, F) array."""
-    B, K, F = arr.shape
-    if not arr.flags.c_contiguous:
-        arr[b, j, field] = values
-        return
-    arr.reshape(-1)[(b * K + j) * F + field] = values
-
-
 def nonzero_2d(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``np.nonzero`` of a 2-D mask (row and column indices), through the flat indices."""
     return np.divmod(mask.reshape(-1).nonzero()[0], mask.shape[1])
