@@ -13,9 +13,13 @@ timings taken minutes apart say little about a code change. Two ways around it:
 
     .venv/bin/python benchmarks/compare_core.py BASE_DIR [NEW_DIR] [--mode wall|instructions]
         [--scenarios potholes-E,potholes-B,potholes-C] [--rounds 3] [--seeds 3]
+        [--base-python PY]
 
 BASE_DIR and NEW_DIR are checkouts of this repository (``git worktree add /tmp/base REV``);
-NEW_DIR defaults to this one. Both run with this environment's Python and packages.
+NEW_DIR defaults to this one. Both run with this environment's Python and packages, unless
+``--base-python`` names another interpreter (with the core's dependencies installed) for the
+base: ``compare_core.py . --base-python OTHER_VENV/bin/python`` compares two interpreters on
+the same code.
 """
 from __future__ import annotations
 
@@ -59,12 +63,13 @@ plan(sc.world, sc.start, sc.goal, PlannerConfig(generations={generations}), rng=
 '''
 
 
-def wall(base: Path, new: Path, names: list[str], rounds: int, seeds: int, maps: str) -> None:
+def wall(base: Path, new: Path, names: list[str], rounds: int, seeds: int, maps: str,
+         base_python: str) -> None:
     times = {label: {n: [] for n in names} for label in ("base", "new")}
     for _ in range(rounds):
-        for label, root in (("base", base), ("new", new)):
+        for label, root, python in (("base", base, base_python), ("new", new, sys.executable)):
             code = _TIMED.format(root=str(root), names=names, maps=maps, seeds=seeds)
-            out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+            out = subprocess.run([python, "-c", code], capture_output=True, text=True,
                                  cwd=root, check=True)
             for name, ts in json.loads(out.stdout.splitlines()[-1]).items():
                 times[label][name] += ts
@@ -76,13 +81,13 @@ def wall(base: Path, new: Path, names: list[str], rounds: int, seeds: int, maps:
               f"{statistics.median(pairs):>8.3f}  ({min(pairs):.3f}-{max(pairs):.3f})")
 
 
-def instructions(root: Path, name: str, maps: str) -> float:
+def instructions(root: Path, name: str, maps: str, python: str) -> float:
     """Millions of instructions for generations 2..31 of seed 1 on scenario ``name``."""
     counts = []
     for generations in (31, 1):
         code = _COUNTED.format(root=str(root), name=name, maps=maps, generations=generations)
         out = subprocess.run(["valgrind", "--tool=callgrind", "--trace-children=yes",
-                              "--callgrind-out-file=/dev/null", sys.executable, "-c", code],
+                              "--callgrind-out-file=/dev/null", python, "-c", code],
                              capture_output=True, text=True, cwd=root, check=True)
         counts.append(int(re.findall(r"Collected : (\d+)", out.stderr)[-1]))
     return (counts[0] - counts[1]) / 1e6
@@ -97,21 +102,24 @@ def main(argv=None) -> int:
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--maps-dir", default=str(MAPS))
+    p.add_argument("--base-python", default=sys.executable,
+                   help="interpreter for the base runs (default: this one)")
     args = p.parse_args(argv)
     names = args.scenarios.split(",")
     for root in (args.base, args.new):
         if not (root / "moea_planner" / "core").is_dir():
             p.error(f"{root} is not a checkout of this repository (no moea_planner/core)")
     if args.mode == "wall":
-        wall(args.base.resolve(), args.new.resolve(), names, args.rounds, args.seeds, args.maps_dir)
+        wall(args.base.resolve(), args.new.resolve(), names, args.rounds, args.seeds, args.maps_dir,
+             args.base_python)
         return 0
     if shutil.which("valgrind") is None:
         p.error("--mode instructions needs valgrind (Debian package 'valgrind')")
     print(f"{'scenario':<16}{'base M':>9}{'new M':>9}{'ratio':>8}  (instructions, generations 2-31, seed 1)")
     with ThreadPoolExecutor(2) as pool:       # counts do not depend on the load: run both at once
         for n in names:
-            b, w = pool.map(lambda root: instructions(root.resolve(), n, args.maps_dir),
-                            (args.base, args.new))
+            b, w = pool.map(lambda job: instructions(job[0].resolve(), n, args.maps_dir, job[1]),
+                            ((args.base, args.base_python), (args.new, sys.executable)))
             print(f"{n:<16}{b:>9.0f}{w:>9.0f}{w / b:>8.3f}", flush=True)
     return 0
 
