@@ -6,7 +6,7 @@ from moea_planner.core import PlannerConfig, World, plan
 from moea_planner.core import operators
 from moea_planner.core.batch import PathBatch, evaluate, settle_safety, splice
 
-from core_worlds import independent_path_free, random_world, square_world
+from core_worlds import independent_path_free, random_world, square_world, u_world
 
 
 def _population(world, rng, size=30):
@@ -187,6 +187,28 @@ def test_splice_keeps_cache_for_untouched_segments_and_bounds_derived_ones():
     onto[0, 2] = [1, 0]
     out = splice(batch, moved=moved, new_xy=onto)
     assert np.isnan(out.seg_clear[0, 1])
+    # Edits the caller proved free: what would have nothing cached is free, clearance in
+    # [0, inf); bounds that could be derived stay; a zero-length segment stays unknown.
+    out = splice(batch, removed=removed, proven_free=True)
+    assert out.segments[0, 0, :2].tolist() == [0, np.inf] and out.seg_clear[0, 1:3].tolist() == [12, 13]
+    out = splice(batch, moved=moved, new_xy=far, proven_free=True)
+    assert out.segments[0, 1, :2].tolist() == [0, np.inf] and out.seg_clear[0, 2] == 0.5
+    out = splice(batch, moved=moved, new_xy=onto, proven_free=True)
+    assert np.isnan(out.seg_clear[0, 1])
+
+
+@pytest.mark.parametrize("name", ["shortest", "position_update"])
+def test_segments_an_operator_marks_free_are_free(name):
+    """shortest and the position update cache the segments they create as free without a
+    Shapely query in evaluate: every such segment must pass an independent check."""
+    world = u_world()
+    parents = _population(world, np.random.default_rng(6), size=40)
+    children = OPERATOR_CALLS[name](world, parents, np.random.default_rng(7))
+    marked = (children.seg_clear == 0) & (children.seg_upper == np.inf)
+    rows, cols = np.nonzero(marked)
+    assert len(rows) > 0
+    a, b = children.points[rows, cols], children.points[rows, cols + 1]
+    assert all(independent_path_free(world, np.array([p, q])) for p, q in zip(a, b))
 
 
 def _bounded_batch(world, path, slack):

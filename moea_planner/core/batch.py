@@ -181,7 +181,7 @@ class PathBatch:
 def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndarray | None = None,
            removed: np.ndarray | None = None, insert_after: np.ndarray | None = None,
            insert_xy: np.ndarray | None = None, new_clear: np.ndarray | None = None,
-           insert_clear: np.ndarray | None = None) -> PathBatch:
+           insert_clear: np.ndarray | None = None, proven_free: bool = False) -> PathBatch:
     """Apply point edits to every row at once and return the edited batch.
 
     Args:
@@ -193,6 +193,10 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
         new_clear, insert_clear: optional (B, K) exact clearances of the moved / inserted
             points where the caller knows them (NaN elsewhere); they cap the upper bounds of
             the segments those points end.
+        proven_free: with moves only or removals only, the caller has proved free every
+            segment the edits create (the position update, the shortest operator): one that
+            would have nothing cached is cached as free with its clearance in [0, ∞), as
+            :func:`evaluate` would after asking Shapely, unless it has zero length.
 
     Start and goal must be neither moved nor removed. Cached values survive for every output
     segment whose endpoints are unmoved original points j and j + 1; a segment whose
@@ -204,13 +208,13 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
         if moved is None:
             return PathBatch(batch.points.copy(), batch.counts.copy(), batch.segments.copy(),
                              batch.objectives.copy())
-        return _move(batch, moved, new_xy, new_clear)
+        return _move(batch, moved, new_xy, new_clear, proven_free)
     if moved is None and insert_after is None:
-        return _remove(batch, removed)
+        return _remove(batch, removed, proven_free)
     return _splice(batch, moved, new_xy, removed, insert_after, insert_xy, new_clear, insert_clear)
 
 
-def _move(batch: PathBatch, moved, new_xy, new_clear) -> PathBatch:
+def _move(batch: PathBatch, moved, new_xy, new_clear, proven_free: bool) -> PathBatch:
     """splice with moves only (mutation, position update): no point changes its index, so
     segment j derives from parent segment j whenever one of its ends moved."""
     B, K = batch.points.shape[:2]
@@ -223,16 +227,18 @@ def _move(batch: PathBatch, moved, new_xy, new_clear) -> PathBatch:
         if new_clear is not None:
             point_clear = np.where(moved, new_clear, np.nan)
             point_clear = np.fmin(gather(point_clear, b, j), gather(point_clear, b, j + 1))
-        scatter(segments, b, j, _derived_bounds(batch, b, j, gather(points, b, j),
-                                                gather(points, b, j + 1),
-                                                np.ones(len(b), bool), point_clear))
+        p0, p1 = gather(points, b, j), gather(points, b, j + 1)
+        derived = _derived_bounds(batch, b, j, p0, p1, np.ones(len(b), bool), point_clear)
+        if proven_free:
+            derived[np.isnan(derived[:, 0]) & (p0 != p1).any(axis=1)] = _FREE_UNMEASURED
+        scatter(segments, b, j, derived)
     return PathBatch(points, batch.counts.copy(), segments, np.full((B, 3), np.nan))
 
 
-def _remove(batch: PathBatch, removed) -> PathBatch:
+def _remove(batch: PathBatch, removed, proven_free: bool) -> PathBatch:
     """splice with removals only (shortest, shortness): kept points close ranks; a segment
     between points that were consecutive keeps its cache, one spanning a removed point has
-    nothing cached."""
+    nothing cached (with ``proven_free``: is free with unmeasured clearance)."""
     B, K = batch.points.shape[:2]
     keep = (np.arange(K)[None, :] < batch.counts[:, None]) & ~removed
     counts = keep.sum(axis=1)
@@ -246,8 +252,13 @@ def _remove(batch: PathBatch, removed) -> PathBatch:
     row_index = np.arange(B)[:, None]
     points = gather(batch.points, row_index, origin)
     left, right = origin[:, :-1], origin[:, 1:]
+    spanning = _UNKNOWN
+    if proven_free:
+        # A zero-length segment stays unknown: evaluate discards it like a colliding one.
+        spanning = np.where((points[:, 1:] != points[:, :-1]).any(axis=2)[..., None],
+                            _FREE_UNMEASURED, _UNKNOWN)
     segments = np.where((right == left + 1)[..., None],
-                        gather(batch.segments, row_index, np.minimum(left, K - 2)), _UNKNOWN)
+                        gather(batch.segments, row_index, np.minimum(left, K - 2)), spanning)
     segments[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = _PADDING
     return PathBatch(points, counts, segments, np.full((B, 3), np.nan))
 

@@ -173,7 +173,8 @@ def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
         keep[np.nonzero(active)[0], nxt[active]] = True
         current = nxt
     real = columns < parents.counts[:, None]
-    return splice(parents, removed=real & ~keep)
+    # Every kept shortcut was proved free above: evaluate need not ask Shapely again.
+    return splice(parents, removed=real & ~keep, proven_free=True)
 
 
 def _shortcut_within_clearance(batch: PathBatch, current: np.ndarray, r: np.ndarray,
@@ -306,7 +307,8 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
         changed = (cand != here).any(axis=1)
         scatter(points, rows, cols, cand)
         scatter(moved, rows[changed], cols[changed], True)
-    return splice(parents, moved=moved, new_xy=points)
+    # Every new segment passed the feasibility check above: evaluate need not ask again.
+    return splice(parents, moved=moved, new_xy=points, proven_free=True)
 
 
 def _norms(v: np.ndarray) -> np.ndarray:
