@@ -195,6 +195,8 @@ def test_splice_keeps_cache_for_untouched_segments_and_bounds_derived_ones():
     assert out.segments[0, 1, :2].tolist() == [0, np.inf] and out.seg_clear[0, 2] == 0.5
     out = splice(batch, moved=moved, new_xy=onto, proven_free=True)
     assert np.isnan(out.seg_clear[0, 1])
+    with pytest.raises(ValueError, match="moves only or removals only"):
+        splice(batch, insert_after=insert, insert_xy=ins_xy, proven_free=True)
 
 
 @pytest.mark.parametrize("name", ["shortest", "position_update"])

@@ -211,6 +211,9 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
         return _move(batch, moved, new_xy, new_clear, proven_free)
     if moved is None and insert_after is None:
         return _remove(batch, removed, proven_free)
+    if proven_free:
+        raise ValueError("proven_free applies to moves only or removals only, not to mixed "
+                         "edits or insertions")
     return _splice(batch, moved, new_xy, removed, insert_after, insert_xy, new_clear, insert_clear)
 
 
