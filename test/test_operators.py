@@ -266,10 +266,11 @@ def test_settle_safety_skips_rows_a_dominator_beats_at_their_best(monkeypatch):
     assert sum(calls) >= 1 and batch.objectives[0, 1] == pytest.approx(-exact.min(), rel=1e-12)
 
 
-@pytest.mark.parametrize("edit", ["move", "remove"])
+@pytest.mark.parametrize("edit", ["move", "remove", "split"])
 def test_splice_fast_paths_equal_the_general_splice(edit):
-    """splice's move-only and remove-only paths must give exactly what the general one gives."""
-    from moea_planner.core.batch import _splice
+    """splice's move-only and remove-only paths, and split_points, must give exactly what the
+    general splice gives."""
+    from moea_planner.core.batch import _splice, split_points
 
     rng = np.random.default_rng(11)
     paths = [rng.uniform(0, 10, (n, 2)) for n in rng.integers(2, 9, 30)]
@@ -287,9 +288,22 @@ def test_splice_fast_paths_equal_the_general_splice(edit):
         new_clear = np.where(rng.random(mask.shape) < 0.5, rng.uniform(0, 4, mask.shape), np.nan)
         fast = splice(batch, moved=mask, new_xy=new_xy, new_clear=new_clear)
         general = _splice(batch, mask, new_xy, None, None, None, new_clear, None)
-    else:
+    elif edit == "remove":
         fast = splice(batch, removed=mask)
         general = _splice(batch, None, None, mask, None, None, None, None)
+    else:
+        batch = batch.take(np.nonzero(batch.counts > 2)[0])
+        rows = np.arange(len(batch))
+        k = rng.integers(1, batch.counts - 1)
+        prev, here = batch.points[rows, k - 1], batch.points[rows, k]
+        first = prev + rng.uniform(0, 1, (len(k), 1)) * (here - prev)
+        second = here + rng.normal(0, 1.0, (len(k), 2))               # on or off segment k
+        moved = np.zeros(batch.counts.shape + (batch.width,), bool)
+        moved[rows, k] = True
+        new_xy, insert_xy = batch.points.copy(), np.zeros_like(batch.points)
+        new_xy[rows, k], insert_xy[rows, k] = first, second
+        fast = split_points(batch, k, first, second)
+        general = _splice(batch, moved, new_xy, None, moved, insert_xy, None, None)
     assert np.array_equal(fast.counts, general.counts)
     assert np.array_equal(fast.points, general.points)
     assert np.array_equal(fast.segments, general.segments, equal_nan=True)

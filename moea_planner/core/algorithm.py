@@ -132,13 +132,13 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
                 newpop.append(feasible_children)
             bad = rows[~ok]
             if len(bad):
-                pop.put(bad, rep.members.take(rep.select(rng, len(bad))))
+                pop.put(bad, rep.members, rep.select(rng, len(bad)))
         if stop_reason == STOP_CANCELLED:
             break
         # Exact safety for every candidate that could enter REP; the others are dominated by
         # a member of REP whatever their clearance and drop out of the update anyway.
         pop_ok = np.nonzero(~np.isnan(pop.objectives).any(axis=1))[0]
-        candidates = PathBatch.concat([pop.take(pop_ok)] + newpop)
+        candidates = PathBatch.stack([(pop, pop_ok)] + [(child, None) for child in newpop])
         settle_safety(world, candidates, rep.members.objectives)
         # POP's rows stay in POP: keep what settling learnt about them.
         settled = min(candidates.width, pop.width) - 1      # beyond: padding in these rows

@@ -115,20 +115,26 @@ class PathBatch:
                              self.objectives[rows])
         return PathBatch(self.points[rows], counts, self.segments[rows], self.objectives[rows])
 
-    def put(self, rows: np.ndarray, other: "PathBatch") -> None:
-        """Overwrite ``rows`` with the rows of ``other`` (widening self if needed)."""
+    def put(self, rows: np.ndarray, other: "PathBatch", source: np.ndarray | None = None) -> None:
+        """Overwrite ``rows`` with the rows ``source`` of ``other`` (default: all of them, in
+        order), widening self only as far as those paths need; no intermediate copy."""
         if len(rows) == 0:
             return
-        if other.width > self.width:
-            other = other.trimmed()        # widen self only as far as these paths need
-        if other.width > self.width:
-            wider = self.padded_to(other.width)
+        counts = other.counts if source is None else other.counts[source]
+        need = max(int(counts.max()), 2)
+        if need > self.width:
+            wider = self.padded_to(need)
             self.points, self.segments = wider.points, wider.segments
-        other = other.padded_to(self.width)
-        self.points[rows] = other.points
-        self.counts[rows] = other.counts
-        self.segments[rows] = other.segments
-        self.objectives[rows] = other.objectives
+        width = min(self.width, other.width)      # other's columns beyond it are padding
+        points = other.points[:, :width] if source is None else other.points[source, :width]
+        self.points[rows, :width] = points
+        self.segments[rows, :width - 1] = (other.segments[:, :width - 1] if source is None
+                                           else other.segments[source, :width - 1])
+        if width < self.width:
+            self.points[rows, width:] = points[:, -1:]
+            self.segments[rows, width - 1:] = _PADDING
+        self.counts[rows] = counts
+        self.objectives[rows] = other.objectives if source is None else other.objectives[source]
 
     def padded_to(self, width: int) -> "PathBatch":
         """The same paths padded to ``width`` points (>= self.width)."""
@@ -154,28 +160,39 @@ class PathBatch:
         return self.points[row, :self.counts[row]].copy()
 
     @staticmethod
-    def concat(batches: list["PathBatch"]) -> "PathBatch":
-        """The rows of all ``batches`` in order, padded to the widest (a new batch, or the only
-        non-empty one itself)."""
-        batches = [b for b in batches if len(b)]
-        if not batches:
+    def stack(parts: list[tuple["PathBatch", np.ndarray | None]]) -> "PathBatch":
+        """The selected rows of several batches, in order, as one new batch only as wide as
+        its longest path needs: each part is (batch, row indices), None for all its rows.
+        Every row is copied once (no intermediate take)."""
+        chosen = [(b, rows, b.counts if rows is None else b.counts[rows]) for b, rows in parts]
+        chosen = [part for part in chosen if len(part[2])]
+        if not chosen:
             return PathBatch.empty()
-        if len(batches) == 1:
-            return batches[0]
-        width = max(b.width for b in batches)
-        total = sum(len(b) for b in batches)
+        width = max(max(int(counts.max()) for _, _, counts in chosen), 2)
+        total = sum(len(counts) for _, _, counts in chosen)
         points = np.empty((total, width, 2))
         segments = np.empty((total, width - 1, 4))
+        objectives = np.empty((total, 3))
         start = 0
-        for b in batches:
-            rows = slice(start, start + len(b))
-            points[rows, :b.width] = b.points
-            points[rows, b.width:] = b.points[:, -1:]
-            segments[rows, :b.width - 1] = b.segments
-            segments[rows, b.width - 1:] = _PADDING
-            start += len(b)
-        return PathBatch(points, np.concatenate([b.counts for b in batches]), segments,
-                         np.concatenate([b.objectives for b in batches]))
+        for b, rows, counts in chosen:
+            out = slice(start, start + len(counts))
+            w = min(width, b.width)                # b's columns beyond it are padding
+            if rows is None:
+                points[out, :w], segments[out, :w - 1] = b.points[:, :w], b.segments[:, :w - 1]
+                objectives[out] = b.objectives
+            elif w == width == b.width:            # straight into place: no temporary
+                np.take(b.points, rows, axis=0, out=points[out], mode="clip")
+                np.take(b.segments, rows, axis=0, out=segments[out], mode="clip")
+                np.take(b.objectives, rows, axis=0, out=objectives[out], mode="clip")
+            else:
+                points[out, :w], segments[out, :w - 1] = b.points[rows, :w], b.segments[rows, :w - 1]
+                objectives[out] = b.objectives[rows]
+            if w < width:
+                points[out, w:] = points[out, w - 1:w]
+                segments[out, w - 1:] = _PADDING
+            start += len(counts)
+        return PathBatch(points, np.concatenate([counts for _, _, counts in chosen]), segments,
+                         objectives)
 
 
 def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndarray | None = None,
@@ -264,6 +281,39 @@ def _remove(batch: PathBatch, removed, proven_free: bool) -> PathBatch:
                         gather(batch.segments, row_index, np.minimum(left, K - 2)), spanning)
     segments[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = _PADDING
     return PathBatch(points, counts, segments, np.full((B, 3), np.nan))
+
+
+def split_points(batch: PathBatch, k: np.ndarray, first: np.ndarray,
+                 second: np.ndarray) -> PathBatch:
+    """Replace rotation point k[b] of every row b by the two points first[b], second[b]
+    (the smoothness operator's edit), exactly as :func:`splice` would with point k moved to
+    ``first`` and ``second`` inserted after it, in about a third of its NumPy calls.
+
+    k (B,) int in [1, counts − 2]; first, second (B, 2) map units. Output row b has
+    counts[b] + 1 points; its segments k−1, k, k+1 (ending or starting at a new point) get
+    bounds from parent segments k−1, k, k; all others keep the parent's cache.
+    """
+    B = len(batch)
+    width = max(int(batch.counts.max()) + 1, 2) if B else 2
+    rows = np.arange(B)[:, None]
+    column = np.arange(width)[None, :]
+    after = column > k[:, None]            # output points and segments past the edit shift by one
+    points = gather(batch.points, rows, np.where(after, column - 1, column))
+    segments = gather(batch.segments, rows, np.where(after[:, :-1], column[:, :-1] - 1,
+                                                     column[:, :-1]))
+    flat = rows[:, 0]
+    scatter(points, flat, k, first)
+    scatter(points, flat, k + 1, second)
+    # Parent padding shifts with the rest, so padding stays padding; the three new segments:
+    # p_{k-1} -> first (both original ends), first -> second and second -> p_{k+1}.
+    b = np.concatenate([flat, flat, flat])
+    parent = np.concatenate([k - 1, k, k])
+    p0 = np.concatenate([gather(batch.points, flat, k - 1), first, second])
+    p1 = np.concatenate([first, second, gather(batch.points, flat, k + 1)])
+    ends = np.arange(3 * B) < B
+    scatter(segments, b, np.concatenate([k - 1, k, k + 1]),
+            _derived_bounds(batch, b, parent, p0, p1, ends, None))
+    return PathBatch(points, batch.counts + 1, segments, np.full((B, 3), np.nan))
 
 
 def _splice(batch: PathBatch, moved, new_xy, removed, insert_after, insert_xy, new_clear,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .batch import PathBatch, splice
+from .batch import PathBatch, splice, split_points
 from .indexing import gather, gather_field, nonzero_2d, scatter
 from .objectives import _angle_between
 from .seeding import sample_free_points
@@ -229,14 +229,7 @@ def smoothness(world: World, parents: PathBatch, rng: np.random.Generator) -> Pa
     t = rng.random((B, 2))
     first = prev + t[:, :1] * (here - prev)
     second = here + t[:, 1:] * (nxt - here)
-    moved = np.zeros((B, K), bool)
-    scatter(moved, rows, k, True)
-    new_xy = parents.points.copy()
-    scatter(new_xy, rows, k, first)
-    insert_after = moved.copy()
-    insert_xy = np.zeros((B, K, 2))
-    scatter(insert_xy, rows, k, second)
-    return splice(parents, moved=moved, new_xy=new_xy, insert_after=insert_after, insert_xy=insert_xy)
+    return split_points(parents, k, first, second)
 
 
 def shortness(world: World, parents: PathBatch, rng: np.random.Generator) -> PathBatch:

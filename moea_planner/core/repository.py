@@ -52,8 +52,8 @@ class Repository:
             survivors = survivors[alive]
             cells = self._grid_cells(objectives[survivors])   # the ranges may have shrunk
         old = survivors < len(self.members)          # survivors are sorted: old members first
-        self.members = PathBatch.concat([self.members.take(survivors[old]),
-                                         candidates.take(survivors[~old] - len(self.members))]).trimmed()
+        self.members = PathBatch.stack([(self.members, survivors[old]),
+                                        (candidates, survivors[~old] - len(self.members))])
         self.cells = cells
         self._roulette = None
 
