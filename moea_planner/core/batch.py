@@ -412,28 +412,33 @@ def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarr
     abx, aby = a1[:, 0] - a0[:, 0], a1[:, 1] - a0[:, 1]
     denom = abx * abx + aby * aby
     denom = np.where(denom > 0, denom, 1.0)
-    away = np.maximum(_distance_to_segment(p0, a0, abx, aby, denom),
-                      _distance_to_segment(p1, a0, abx, aby, denom))
+    away = np.sqrt(np.maximum(_squared_distance_to_segment(p0, a0, abx, aby, denom),
+                              _squared_distance_to_segment(p1, a0, abx, aby, denom)))
     lower = old[:, 0] - away
     d0, d1 = p0 - a0, p1 - a1
-    shift = np.maximum(np.hypot(d0[:, 0], d0[:, 1]), np.hypot(d1[:, 0], d1[:, 1]))
+    # sqrt of the sum of squares rather than np.hypot, which is ~3x slower; a bound needs no
+    # more than its rounding (the objectives keep hypot).
+    shift = np.sqrt(np.maximum(d0[:, 0] * d0[:, 0] + d0[:, 1] * d0[:, 1],
+                               d1[:, 0] * d1[:, 0] + d1[:, 1] * d1[:, 1]))
     upper = np.where(ends, old[:, 1] + shift, np.inf)
     if point_clear is not None:
         upper = np.fmin(upper, point_clear)
-    out = np.full((len(b), 4), np.nan)
+    out = np.empty((len(b), 4))
     ok = (lower > 0) & (p0 != p1).any(axis=1)
-    out[ok, 0] = lower[ok]
-    out[ok, 1] = np.maximum(upper[ok], lower[ok])
+    out[:, 0] = np.where(ok, lower, np.nan)
+    out[:, 1] = np.where(ok, np.maximum(upper, lower), np.nan)
+    out[:, 2:] = np.nan
     return out
 
 
-def _distance_to_segment(p: np.ndarray, a: np.ndarray, abx: np.ndarray, aby: np.ndarray,
-                         denom: np.ndarray) -> np.ndarray:
-    """Distance of each point p[i] (N, 2) to the segment from a[i] (N, 2) along (abx, aby)[i],
-    where denom[i] is the squared segment length (1 for a zero-length one), (N,)."""
+def _squared_distance_to_segment(p: np.ndarray, a: np.ndarray, abx: np.ndarray,
+                                 aby: np.ndarray, denom: np.ndarray) -> np.ndarray:
+    """Squared distance of each point p[i] (N, 2) to the segment from a[i] (N, 2) along
+    (abx, aby)[i], where denom[i] is the squared segment length (1 for a zero-length one), (N,)."""
     apx, apy = p[:, 0] - a[:, 0], p[:, 1] - a[:, 1]
     t = np.minimum(np.maximum((apx * abx + apy * aby) / denom, 0.0), 1.0)
-    return np.hypot(apx - t * abx, apy - t * aby)
+    dx, dy = apx - t * abx, apy - t * aby
+    return dx * dx + dy * dy
 
 
 def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np.ndarray:

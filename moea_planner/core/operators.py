@@ -193,7 +193,7 @@ def _shortcut_within_clearance(batch: PathBatch, current: np.ndarray, r: np.ndar
     i = current[r]
     a, b = gather(points, r, i), gather(points, r, j)
     dx, dy = (b - a).T
-    length = np.hypot(dx, dy)
+    length = np.sqrt(dx * dx + dy * dy)          # a sufficient test: np.hypot's care not needed
     rel = points[r] - a[:, None, :]                                  # (N, K, 2)
     offset = np.abs(dx[:, None] * rel[..., 1] - dy[:, None] * rel[..., 0])
     column = np.arange(K)[None, :]
