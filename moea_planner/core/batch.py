@@ -462,11 +462,14 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
         free &= (a_pts != b_pts).any(axis=1)
         cache = np.where(free[:, None], _FREE_UNMEASURED, _BLOCKED)
         scatter(batch.segments, b, j, cache)
-    feasible = ~(batch.seg_clear < 0).any(axis=1)
+    # Every segment is now blocked (INFEASIBLE < 0), free (>= 0) or padding (+inf): the
+    # row minimum says both feasibility and the pessimistic clearance.
+    least = batch.seg_clear.min(axis=1)
+    feasible = ~(least < 0)
     length, smooth = batch_length_smoothness(batch.points, batch.counts)
     objectives = np.empty((len(batch), 3))
     objectives[:, 0], objectives[:, 2] = length, smooth
-    np.negative(batch.seg_clear.min(axis=1), out=objectives[:, 1])
+    np.negative(least, out=objectives[:, 1])
     objectives[~feasible] = np.nan
     batch.objectives = objectives
     if exact_safety:

@@ -20,13 +20,12 @@ def dominated_by(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
     (all objectives minimised: <= in all, < in at least one), (N,) bool."""
     if len(points) == 0 or len(reference) == 0:
         return np.zeros(len(points), bool)
-    # One (N, M) comparison per objective: much cheaper than reducing an (N, M, k) array.
-    no_worse = np.ones((len(points), len(reference)), bool)
-    better = np.zeros_like(no_worse)
-    for k in range(points.shape[1]):
-        p, r = points[:, k, None], reference[None, :, k]
-        no_worse &= r <= p
-        better |= r < p
+    # (N, M) comparisons per objective: much cheaper than reducing an (N, M, k) array.
+    p, r = points.T[:, :, None], reference.T[:, None, :]
+    no_worse, better = r[0] <= p[0], r[0] < p[0]
+    for k in range(1, points.shape[1]):
+        no_worse &= r[k] <= p[k]
+        better |= r[k] < p[k]
     return (no_worse & better).any(axis=1)
 
 
