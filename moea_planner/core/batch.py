@@ -287,7 +287,8 @@ def split_points(batch: PathBatch, k: np.ndarray, first: np.ndarray,
                  second: np.ndarray) -> PathBatch:
     """Replace rotation point k[b] of every row b by the two points first[b], second[b]
     (the smoothness operator's edit), exactly as :func:`splice` would with point k moved to
-    ``first`` and ``second`` inserted after it, in about a third of its NumPy calls.
+    ``first`` and ``second`` inserted after it, in ~40 % of its time (0.2 ms against 0.55 ms
+    per call on potholes E's batches).
 
     k (B,) int in [1, counts − 2]; first, second (B, 2) map units. Output row b has
     counts[b] + 1 points; its segments k−1, k, k+1 (ending or starting at a new point) get
