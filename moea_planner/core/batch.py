@@ -117,7 +117,8 @@ class PathBatch:
 
     def put(self, rows: np.ndarray, other: "PathBatch", source: np.ndarray | None = None) -> None:
         """Overwrite ``rows`` with the rows ``source`` of ``other`` (default: all of them, in
-        order), widening self only as far as those paths need; no intermediate copy."""
+        order), widening self only as far as those paths need (one gather per array, no
+        take-and-pad copies of the rows)."""
         if len(rows) == 0:
             return
         counts = other.counts if source is None else other.counts[source]
