@@ -181,7 +181,9 @@ class PathBatch:
             if rows is None:
                 points[out, :w], segments[out, :w - 1] = b.points[:, :w], b.segments[:, :w - 1]
                 objectives[out] = b.objectives
-            elif w == width == b.width:            # straight into place: no temporary
+            elif w == width == b.width:
+                # Straight into place, no temporary ("raise" would buffer the output; these
+                # row indices come from nonzero/selection, so "clip" never clips).
                 np.take(b.points, rows, axis=0, out=points[out], mode="clip")
                 np.take(b.segments, rows, axis=0, out=segments[out], mode="clip")
                 np.take(b.objectives, rows, axis=0, out=objectives[out], mode="clip")
