@@ -266,10 +266,10 @@ def test_settle_safety_skips_rows_a_dominator_beats_at_their_best(monkeypatch):
     assert sum(calls) >= 1 and batch.objectives[0, 1] == pytest.approx(-exact.min(), rel=1e-12)
 
 
-@pytest.mark.parametrize("edit", ["move", "remove", "split"])
+@pytest.mark.parametrize("edit", ["move", "remove", "move_insert", "split"])
 def test_splice_fast_paths_equal_the_general_splice(edit):
-    """splice's move-only and remove-only paths, and split_points, must give exactly what the
-    general splice gives."""
+    """splice's move-only, remove-only and move-and-insert paths, and split_points, must give
+    exactly what the general splice gives."""
     from moea_planner.core.batch import _splice, split_points
 
     rng = np.random.default_rng(11)
@@ -288,6 +288,22 @@ def test_splice_fast_paths_equal_the_general_splice(edit):
         new_clear = np.where(rng.random(mask.shape) < 0.5, rng.uniform(0, 4, mask.shape), np.nan)
         fast = splice(batch, moved=mask, new_xy=new_xy, new_clear=new_clear)
         general = _splice(batch, mask, new_xy, None, None, None, new_clear, None)
+    elif edit == "move_insert":
+        new_xy = batch.points + rng.normal(0, 1.0, batch.points.shape)   # some bounds fail
+        new_clear = np.where(rng.random(mask.shape) < 0.5, rng.uniform(0, 4, mask.shape), np.nan)
+        has_segment = np.arange(batch.width)[None, :] < (batch.counts - 1)[:, None]
+        insert = has_segment & (rng.random(mask.shape) < 0.5)
+        insert_xy = batch.points + rng.normal(0, 1.0, batch.points.shape)
+        insert_clear = np.where(rng.random(mask.shape) < 0.5, rng.uniform(0, 4, mask.shape), np.nan)
+        fast = splice(batch, moved=mask, new_xy=new_xy, insert_after=insert, insert_xy=insert_xy,
+                      new_clear=new_clear, insert_clear=insert_clear)
+        general = _splice(batch, mask, new_xy, None, insert, insert_xy, new_clear, insert_clear)
+        # insertions only, without clearances; and one after a goal (the general path's case)
+        for inserts in (insert, insert | ~has_segment):
+            assert np.array_equal(
+                splice(batch, insert_after=inserts, insert_xy=insert_xy).segments,
+                _splice(batch, None, None, None, inserts, insert_xy, None, None).segments,
+                equal_nan=True)
     elif edit == "remove":
         fast = splice(batch, removed=mask)
         general = _splice(batch, None, None, mask, None, None, None, None)

@@ -234,6 +234,9 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
     if proven_free:
         raise ValueError("proven_free applies to moves only or removals only, not to mixed "
                          "edits or insertions")
+    if removed is None:
+        return _move_and_insert(batch, moved, new_xy, insert_after, insert_xy, new_clear,
+                                insert_clear)
     return _splice(batch, moved, new_xy, removed, insert_after, insert_xy, new_clear, insert_clear)
 
 
@@ -283,6 +286,61 @@ def _remove(batch: PathBatch, removed, proven_free: bool) -> PathBatch:
     segments = np.where((right == left + 1)[..., None],
                         gather(batch.segments, row_index, np.minimum(left, K - 2)), spanning)
     segments[np.arange(width - 1)[None, :] >= counts[:, None] - 1] = _PADDING
+    return PathBatch(points, counts, segments, np.full((B, 3), np.nan))
+
+
+def _move_and_insert(batch: PathBatch, moved, new_xy, insert_after, insert_xy, new_clear,
+                     insert_clear) -> PathBatch:
+    """splice with moves and insertions but no removals (the safety operator): every output
+    segment lies on one parent segment j — (j, j+1) itself, or the two halves (j, inserted)
+    and (inserted, j+1) — so its cache follows from j without the general splice's keys."""
+    B, K = batch.points.shape[:2]
+    column = np.arange(K)[None, :]
+    real = column < batch.counts[:, None]
+    insert_after = insert_after & real
+    if (insert_after & (column == (batch.counts - 1)[:, None])).any():   # after the goal
+        return _splice(batch, moved, new_xy, None, insert_after, insert_xy, new_clear,
+                       insert_clear)
+    moved = np.zeros((B, K), bool) if moved is None else moved & real
+    src_points = np.where(moved[..., None], new_xy, batch.points) if moved.any() else batch.points
+    per_j = real.astype(np.int64) + insert_after
+    counts = per_j.sum(axis=1)
+    width = max(int(counts.max()) if B else 2, 2)
+    pos = np.cumsum(per_j, axis=1) - per_j                 # output column of parent point j
+    rows, j = nonzero_2d(real)
+    out_col = gather(pos, rows, j)
+    points = np.empty((B, width, 2))
+    scatter(points, rows, out_col, gather(src_points, rows, j))
+    starts = np.zeros((B, width), np.int64)                # 1 where a parent point lands
+    scatter(starts, rows, out_col, 1)
+    ins_rows, ins_j = nonzero_2d(insert_after)
+    ins_col = gather(pos, ins_rows, ins_j) + 1
+    ins_xy = gather(insert_xy, ins_rows, ins_j)
+    scatter(points, ins_rows, ins_col, ins_xy)
+    slot = np.arange(width)[None, :]
+    pad = slot >= counts[:, None]
+    points = np.where(pad[..., None], gather(points, np.arange(B), counts - 1)[:, None, :], points)
+    # Output segment c lies on parent segment (number of parent points up to c) - 1.
+    parent = np.minimum(np.cumsum(starts[:, :-1], axis=1) - 1, K - 2)
+    segments = gather(batch.segments, np.arange(B)[:, None], parent)
+    segments[slot[:, :-1] >= counts[:, None] - 1] = _PADDING
+    # Re-derive the segments of every parent segment that lost an unmoved end or gained a
+    # point: whole ones (both ends original, ``ends``) and the two halves of split ones.
+    point_clear = (np.full((B, K), np.nan) if new_clear is None
+                   else np.where(moved, new_clear, np.nan))
+    b, s = nonzero_2d((moved[:, :-1] | moved[:, 1:]) & ~insert_after[:, :-1] & real[:, 1:])
+    clear_ins = (np.full(len(ins_rows), np.nan) if insert_clear is None
+                 else gather(insert_clear, ins_rows, ins_j))
+    cat = np.concatenate
+    scatter(segments, cat([b, ins_rows, ins_rows]), cat([gather(pos, b, s), ins_col - 1, ins_col]),
+            _derived_bounds(
+                batch, cat([b, ins_rows, ins_rows]), cat([s, ins_j, ins_j]),
+                cat([gather(src_points, b, s), gather(src_points, ins_rows, ins_j), ins_xy]),
+                cat([gather(src_points, b, s + 1), ins_xy, gather(src_points, ins_rows, ins_j + 1)]),
+                np.arange(len(b) + 2 * len(ins_rows)) < len(b),
+                cat([np.fmin(gather(point_clear, b, s), gather(point_clear, b, s + 1)),
+                     np.fmin(gather(point_clear, ins_rows, ins_j), clear_ins),
+                     np.fmin(clear_ins, gather(point_clear, ins_rows, ins_j + 1))])))
     return PathBatch(points, counts, segments, np.full((B, 3), np.nan))
 
 

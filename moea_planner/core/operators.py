@@ -116,8 +116,9 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     target, target_clear = grid.best_neighbour(critical)
     improved = target_clear > np.maximum(cache[:, 0], 0.0)
     tol = 1e-12 * float(world.extent.max())
-    at_a = np.abs(critical - a).max(axis=1) <= tol
-    at_b = ~at_a & (np.abs(critical - b).max(axis=1) <= tol)
+    off_a, off_b = np.abs(critical - a), np.abs(critical - b)      # per axis; no length-2 reduce
+    at_a = (off_a[:, 0] <= tol) & (off_a[:, 1] <= tol)
+    at_b = ~at_a & (off_b[:, 0] <= tol) & (off_b[:, 1] <= tol)
     last = parents.counts[rows] - 1
     moved = np.zeros((B, K), bool)
     new_xy = parents.points.copy()
