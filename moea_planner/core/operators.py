@@ -195,8 +195,10 @@ def _shortcut_within_clearance(batch: PathBatch, current: np.ndarray, r: np.ndar
     a, b = gather(points, r, i), gather(points, r, j)
     dx, dy = (b - a).T
     length = np.sqrt(dx * dx + dy * dy)          # a sufficient test: np.hypot's care not needed
-    rel = points[r] - a[:, None, :]                                  # (N, K, 2)
-    offset = np.abs(dx[:, None] * rel[..., 1] - dy[:, None] * rel[..., 0])
+    # Distance of every point of row r to the chord's line, times its length, (N, K); x and
+    # y gathered separately so that the broadcasting runs on contiguous rows.
+    xs, ys = points[:, :, 0][r], points[:, :, 1][r]
+    offset = np.abs(dx[:, None] * (ys - a[:, 1:]) - dy[:, None] * (xs - a[:, :1]))
     column = np.arange(K)[None, :]
     between = (column > i[:, None]) & (column < j[:, None])
     h = np.where(between, offset, 0.0).max(axis=1) / np.where(length > 0, length, np.inf)
