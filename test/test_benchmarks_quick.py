@@ -5,6 +5,7 @@ the outputs exist and are well-formed, never how fast anything was.
 """
 from __future__ import annotations
 
+import collections
 import json
 import math
 
@@ -195,6 +196,31 @@ def test_paper_eval_rejects_bad_arguments(capsys, tmp_path):
                  "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert str(missing / "potholes.txt") in err and "Traceback" not in err
+
+
+def test_profile_core_times_every_stage_and_restores_the_planner(capsys):
+    from benchmarks import profile_core
+    from benchmarks.scenarios import load_scenario
+    from moea_planner.core import PlannerConfig, plan
+
+    originals = [getattr(owner, name) for owner, name, _ in profile_core._TIMED]
+    sc = load_scenario("narrow_passage")
+    config = PlannerConfig(generations=3)
+    totals = collections.defaultdict(float)
+    with profile_core._timers(totals):
+        timed = plan(sc.world, sc.start, sc.goal, config, rng=1)
+    # every wrapped function was reached through its wrapper, and the wrappers are gone again
+    stages = {label for _, _, label in profile_core._TIMED if label} | {
+        "safety", "shortest", "mutation", "smoothness", "shortness", "position_update"}
+    assert stages <= set(totals) and all(t > 0 for t in totals.values())
+    assert [getattr(owner, name) for owner, name, _ in profile_core._TIMED] == originals
+    untimed = plan(sc.world, sc.start, sc.goal, config, rng=1)
+    assert np.array_equal(untimed.objectives, timed.objectives)
+    with pytest.raises(SystemExit) as exc:
+        profile_core.main(["--seeds", "0"])
+    assert exc.value.code == 2 and "--seeds must be >= 1, got 0" in capsys.readouterr().err
+    assert profile_core.main(["--scenario", "potholes-Z"]) == 2
+    assert "unknown scenario 'potholes-Z'" in capsys.readouterr().err
 
 
 @pytest.mark.slow
