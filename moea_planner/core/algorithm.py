@@ -124,12 +124,11 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
                 pop.segments[rows, :parents.width - 1] = parents.segments
             ok = evaluate(world, children, exact_safety=False)   # settled below
             evaluations += len(rows)
-            good = np.nonzero(ok)[0]
-            feasible_children = children if len(good) == len(rows) else children.take(good)
+            good = None if ok.all() else np.nonzero(ok)[0]   # feasible children (None: all)
             if name == "position_update":
-                pop.put(rows[good], feasible_children)
+                pop.put(rows if good is None else rows[good], children, good)
             else:
-                newpop.append(feasible_children)
+                newpop.append((children, good))      # copied once, into the candidates
             bad = rows[~ok]
             if len(bad):
                 pop.put(bad, rep.members, rep.select(rng, len(bad)))
@@ -138,7 +137,7 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
         # Exact safety for every candidate that could enter REP; the others are dominated by
         # a member of REP whatever their clearance and drop out of the update anyway.
         pop_ok = np.nonzero(~np.isnan(pop.objectives).any(axis=1))[0]
-        candidates = PathBatch.stack([(pop, pop_ok)] + [(child, None) for child in newpop])
+        candidates = PathBatch.stack([(pop, pop_ok)] + newpop)
         settle_safety(world, candidates, rep.members.objectives)
         # POP's rows stay in POP: keep what settling learnt about them.
         settled = min(candidates.width, pop.width) - 1      # beyond: padding in these rows

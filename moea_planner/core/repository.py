@@ -12,6 +12,9 @@ cells per objective (steps (4) and (5c)). Two roulette wheels run over the occup
 """
 from __future__ import annotations
 
+from bisect import bisect_right
+from itertools import accumulate
+
 import numpy as np
 
 from .batch import PathBatch
@@ -74,20 +77,21 @@ class Repository:
         """Indices of ``excess`` members removed one at a time by the crowding roulette."""
         # A removed member is swapped with its cell's last one, so the live members of each
         # cell stay contiguous in ``order``.
-        order, first, counts = _members_by_cell(cells)
-        counts = counts.astype(np.int64)
-        removed = np.empty(excess, np.int64)
-        for k in range(excess):
-            fitness = (counts * counts).astype(float)
-            cumulative = np.cumsum(fitness)
-            cell = int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right"))
-            cell = min(cell, len(counts) - 1)
+        # Plain Python: a wheel of ~100 cells per removal is cheaper in lists than in NumPy
+        # calls, and the sums are the same sequential float additions as np.cumsum's.
+        order, first, counts = (a.tolist() for a in _members_by_cell(cells))
+        fitness = [float(n * n) for n in counts]
+        removed = []
+        for _ in range(excess):
+            cumulative = list(accumulate(fitness))
+            cell = min(bisect_right(cumulative, rng.random() * cumulative[-1]), len(counts) - 1)
             slot = first[cell] + int(rng.random() * counts[cell])
             last = first[cell] + counts[cell] - 1
-            removed[k] = order[slot]
+            removed.append(order[slot])
             order[slot] = order[last]
             counts[cell] -= 1
-        return removed
+            fitness[cell] = float(counts[cell] * counts[cell])
+        return np.array(removed, np.int64)
 
 
 class _SparseRoulette:
