@@ -298,12 +298,13 @@ def test_splice_fast_paths_equal_the_general_splice(edit):
         fast = splice(batch, moved=mask, new_xy=new_xy, insert_after=insert, insert_xy=insert_xy,
                       new_clear=new_clear, insert_clear=insert_clear)
         general = _splice(batch, mask, new_xy, None, insert, insert_xy, new_clear, insert_clear)
-        # insertions only, without clearances; and one after a goal (the general path's case)
-        for inserts in (insert, insert | ~has_segment):
-            assert np.array_equal(
-                splice(batch, insert_after=inserts, insert_xy=insert_xy).segments,
-                _splice(batch, None, None, None, inserts, insert_xy, None, None).segments,
-                equal_nan=True)
+        # insertions only, without clearances; an insertion after a goal is refused
+        assert np.array_equal(
+            splice(batch, insert_after=insert, insert_xy=insert_xy).segments,
+            _splice(batch, None, None, None, insert, insert_xy, None, None).segments,
+            equal_nan=True)
+        with pytest.raises(ValueError, match="marks the goal of rows"):
+            splice(batch, insert_after=insert | ~has_segment, insert_xy=insert_xy)
     elif edit == "remove":
         fast = splice(batch, removed=mask)
         general = _splice(batch, None, None, mask, None, None, None, None)

@@ -209,7 +209,8 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
         moved: (B, K) bool, points replaced by ``new_xy`` (B, K, 2).
         removed: (B, K) bool, points deleted.
         insert_after: (B, K) bool, a new point ``insert_xy[b, j]`` (B, K, 2) goes right after
-            point j (after its move, if any; allowed even when point j is removed).
+            point j (after its move, if any; allowed even when point j is removed), never
+            after the goal (ValueError: the goal must stay last).
         new_clear, insert_clear: optional (B, K) exact clearances of the moved / inserted
             points where the caller knows them (NaN elsewhere); they cap the upper bounds of
             the segments those points end.
@@ -234,6 +235,12 @@ def splice(batch: PathBatch, *, moved: np.ndarray | None = None, new_xy: np.ndar
     if proven_free:
         raise ValueError("proven_free applies to moves only or removals only, not to mixed "
                          "edits or insertions")
+    if insert_after is not None:
+        last = np.arange(batch.width)[None, :] == (batch.counts - 1)[:, None]
+        if (insert_after & last).any():
+            rows = np.nonzero((insert_after & last).any(axis=1))[0]
+            raise ValueError(f"insert_after marks the goal of rows {rows.tolist()}: a point "
+                             "can only be inserted inside a segment")
     if removed is None:
         return _move_and_insert(batch, moved, new_xy, insert_after, insert_xy, new_clear,
                                 insert_clear)
@@ -295,12 +302,8 @@ def _move_and_insert(batch: PathBatch, moved, new_xy, insert_after, insert_xy, n
     segment lies on one parent segment j — (j, j+1) itself, or the two halves (j, inserted)
     and (inserted, j+1) — so its cache follows from j without the general splice's keys."""
     B, K = batch.points.shape[:2]
-    column = np.arange(K)[None, :]
-    real = column < batch.counts[:, None]
+    real = np.arange(K)[None, :] < batch.counts[:, None]
     insert_after = insert_after & real
-    if (insert_after & (column == (batch.counts - 1)[:, None])).any():   # after the goal
-        return _splice(batch, moved, new_xy, None, insert_after, insert_xy, new_clear,
-                       insert_clear)
     moved = np.zeros((B, K), bool) if moved is None else moved & real
     src_points = np.where(moved[..., None], new_xy, batch.points) if moved.any() else batch.points
     per_j = real.astype(np.int64) + insert_after

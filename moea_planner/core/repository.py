@@ -77,8 +77,8 @@ class Repository:
         """Indices of ``excess`` members removed one at a time by the crowding roulette."""
         # A removed member is swapped with its cell's last one, so the live members of each
         # cell stay contiguous in ``order``.
-        # Plain Python: a wheel of ~100 cells per removal is cheaper in lists than in NumPy
-        # calls, and the sums are the same sequential float additions as np.cumsum's.
+        # Plain Python: a wheel of a few hundred cells per removal is cheaper in lists than
+        # in NumPy calls, and the sums are the same sequential float additions as np.cumsum's.
         order, first, counts = (a.tolist() for a in _members_by_cell(cells))
         fitness = [float(n * n) for n in counts]
         removed = []
