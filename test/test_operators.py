@@ -121,6 +121,32 @@ def test_position_update_respects_velocity_bound_and_feasibility():
     assert evaluate(world, children).all()
 
 
+def test_safety_grid_best_neighbour_matches_brute_force_and_its_cache():
+    world = square_world()
+    grid = operators.SafetyGrid(world, 40)
+    rng = np.random.default_rng(5)
+    points = np.vstack([rng.uniform(0, 10, (200, 2)), [[0, 0], [10, 10], [0, 9.99], [5, 5]]])
+    size = 10 / 40
+    cell = np.minimum(np.floor(points / size), 39).astype(int)
+    expected_xy, expected_clear = [], []
+    for ix, iy in cell:
+        best = None
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                nx, ny = ix + dx, iy + dy
+                if (dx or dy) and 0 <= nx < 40 and 0 <= ny < 40:
+                    centre = np.array([(nx + 0.5) * size, (ny + 0.5) * size])
+                    clear = world.point_clearance(centre[None])[0]
+                    if best is None or clear > best[1]:     # ties: the first in order
+                        best = (centre, clear)
+        expected_xy.append(best[0])
+        expected_clear.append(best[1])
+    for _ in range(2):                     # the second call answers from the per-cell cache
+        xy, clear = grid.best_neighbour(points)
+        assert np.allclose(xy, expected_xy, rtol=0, atol=1e-12)
+        assert np.array_equal(clear, expected_clear)
+
+
 def test_safety_operator_does_not_reduce_point_clearance_of_moved_points():
     world = square_world()
     path = np.array([[1, 5], [3.9, 7], [9, 5]], float)     # passes close to the obstacle corner

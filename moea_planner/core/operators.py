@@ -51,6 +51,10 @@ class SafetyGrid:
         self._clearance = clearance.ravel()
         self._stride = stride
         self._offsets = _NEIGHBOURS[:, 0] * stride + _NEIGHBOURS[:, 1]
+        # Each cell's safest neighbour (its centre and clearance; NaN until first asked): the
+        # winner depends on the cell alone, so later calls look it up instead of comparing 8.
+        self._best_xy = np.full((stride * stride, 2), np.nan)
+        self._best_clear = np.full(stride * stride, np.nan)
 
     def _centres(self, flat: np.ndarray) -> np.ndarray:
         """Centres (N, 2) of cells given by flat index (N,) into the bordered cache."""
@@ -65,16 +69,20 @@ class SafetyGrid:
         index = np.minimum(np.maximum(np.floor((points - self.origin) / self.size), 0),
                            self.cells - 1).astype(np.int64)
         cell = (index[:, 0] + 1) * self._stride + index[:, 1] + 1
-        neighbours = cell[:, None] + self._offsets[None, :]     # (S, 8) flat indices
-        values = self._clearance[neighbours]
-        todo = np.isnan(values)
-        if todo.any():
-            fresh = np.unique(neighbours[todo])
-            self._clearance[fresh] = self.world.point_clearance(self._centres(fresh))
+        new = np.isnan(self._best_clear[cell])
+        if new.any():
+            fresh_cells = np.unique(cell[new])
+            neighbours = fresh_cells[:, None] + self._offsets[None, :]     # (U, 8) flat indices
             values = self._clearance[neighbours]
-        best = np.argmax(values, axis=1)
-        pick = np.arange(len(best))
-        return self._centres(neighbours[pick, best]), values[pick, best]
+            todo = np.isnan(values)
+            if todo.any():
+                fresh = np.unique(neighbours[todo])
+                self._clearance[fresh] = self.world.point_clearance(self._centres(fresh))
+                values = self._clearance[neighbours]
+            best = neighbours[np.arange(len(fresh_cells)), np.argmax(values, axis=1)]
+            self._best_xy[fresh_cells] = self._centres(best)
+            self._best_clear[fresh_cells] = self._clearance[best]
+        return self._best_xy.take(cell, axis=0), self._best_clear.take(cell)
 
 
 def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: SafetyGrid,
