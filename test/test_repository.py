@@ -87,3 +87,40 @@ def test_dominated_by_matches_the_definition():
     assert dominated_by(points, reference).tolist() == expected
     assert dominated_by(points[:0], reference).shape == (0,)
     assert not dominated_by(points, reference[:0]).any()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_members_keep_their_own_paths_through_slot_reuse(seed):
+    """Each member's path is the one that came with its objectives, whichever slot it was
+    written to, and copy_members copies exactly the selected members."""
+    rng = np.random.default_rng(seed)
+    rep = Repository(capacity=30, divisions=12)
+    path_of = {}                                     # objectives -> the tag of its path
+    tag = 0
+    for _ in range(8):
+        raw = rng.dirichlet([1, 1, 1], size=25) + rng.uniform(0, 0.05, (25, 3))
+        n_points = rng.integers(2, 7, size=25)          # widths vary, so slots get widened
+        paths = []
+        for k in range(25):
+            path = np.zeros((n_points[k], 2))
+            path[:, 0] = np.arange(n_points[k])
+            path[:, 1] = tag
+            paths.append(path)
+            path_of[tuple(raw[k])] = (tag, n_points[k])
+            tag += 1
+        batch = PathBatch.from_paths(paths)
+        batch.objectives = raw
+        rep.update(batch, rng)
+        assert len(rep.store) == 30 and len(np.unique(rep.slots)) == len(rep)
+        members = rep.members
+        assert np.array_equal(members.objectives, rep.objectives)
+        for k in range(len(rep)):
+            want_tag, want_count = path_of[tuple(rep.objectives[k])]
+            assert members.counts[k] == want_count
+            assert (members.path(k)[:, 1] == want_tag).all()
+        picks = rep.select(rng, 5)
+        target = PathBatch.from_paths([np.zeros((2, 2))] * 5)
+        rep.copy_members(target, np.arange(5), picks)
+        for row, member in enumerate(picks):
+            assert np.array_equal(target.path(row), members.path(member))
+            assert np.array_equal(target.objectives[row], rep.objectives[member])

@@ -131,14 +131,14 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
                 newpop.append((children, good))      # copied once, into the candidates
             bad = rows[~ok]
             if len(bad):
-                pop.put(bad, rep.members, rep.select(rng, len(bad)))
+                rep.copy_members(pop, bad, rep.select(rng, len(bad)))
         if stop_reason == STOP_CANCELLED:
             break
         # Exact safety for every candidate that could enter REP; the others are dominated by
         # a member of REP whatever their clearance and drop out of the update anyway.
         pop_ok = np.nonzero(~np.isnan(pop.objectives).any(axis=1))[0]
         candidates = PathBatch.stack([(pop, pop_ok)] + newpop)
-        settle_safety(world, candidates, rep.members.objectives)
+        settle_safety(world, candidates, rep.objectives)
         # POP's rows stay in POP: keep what settling learnt about them.
         settled = min(candidates.width, pop.width) - 1      # beyond: padding in these rows
         pop.segments[pop_ok, :settled] = candidates.segments[:len(pop_ok), :settled]
@@ -147,7 +147,7 @@ def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
         pop = pop.trimmed()
         generation += 1
         if progress is not None:
-            progress(Progress(generation, len(rep), rep.members.objectives.min(axis=0),
+            progress(Progress(generation, len(rep), rep.objectives.min(axis=0),
                               time.perf_counter() - t0))
 
     members = rep.members

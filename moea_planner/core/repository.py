@@ -24,28 +24,43 @@ from .pareto import nondominated_mask
 class Repository:
     """Bounded archive of mutually non-dominated feasible paths.
 
+    The members live in ``capacity`` fixed slots of one batch: an update writes the paths that
+    join into the slots of those that left and copies nothing else (re-stacking the ~300
+    members every generation cost ~0.27 ms). Member k (k = 0 .. M-1, in the order of the
+    updates: survivors keep their order, newcomers follow in candidate order) sits in slot
+    ``slots[k]``.
+
     Attributes:
-        members: PathBatch of the current members (objectives filled).
+        objectives: (M, 3) float64 objectives of the members, in member order.
         cells: (M,) int64 grid cell id of each member.
+        slots: (M,) int64 slot of each member in ``store``.
+        store: PathBatch of ``capacity`` rows; rows not in ``slots`` hold nothing of use.
     """
 
     def __init__(self, capacity: int, divisions: int):
         self.capacity = capacity
         self.divisions = divisions
-        self.members = PathBatch.empty()
+        self.store = PathBatch.empty()
+        self.slots = np.empty(0, np.int64)
+        self.objectives = np.empty((0, 3))
         self.cells = np.empty(0, np.int64)
         self._roulette: _SparseRoulette | None = None    # built on first select after an update
 
     def __len__(self) -> int:
-        return len(self.members)
+        return len(self.slots)
+
+    @property
+    def members(self) -> PathBatch:
+        """A copy of the members as one batch, in member order."""
+        return self.store.take(self.slots)
 
     def update(self, candidates: PathBatch, rng: np.random.Generator) -> None:
         """REP = non-dominated(REP ∪ candidates), re-grid, truncate to capacity (§4.1 5c).
 
         candidates must be feasible and evaluated.
         """
-        # Decide on the objective vectors first and copy paths once, for the survivors only.
-        objectives = np.concatenate([self.members.objectives, candidates.objectives])
+        # Decide on the objective vectors first and copy paths once, for the newcomers only.
+        objectives = np.concatenate([self.objectives, candidates.objectives])
         survivors = np.nonzero(nondominated_mask(objectives))[0]
         cells = self._grid_cells(objectives[survivors])
         excess = len(survivors) - self.capacity
@@ -54,9 +69,17 @@ class Repository:
             alive[self._crowded_removals(cells, excess, rng)] = False
             survivors = survivors[alive]
             cells = self._grid_cells(objectives[survivors])   # the ranges may have shrunk
-        old = survivors < len(self.members)          # survivors are sorted: old members first
-        self.members = PathBatch.stack([(self.members, survivors[old]),
-                                        (candidates, survivors[~old] - len(self.members))])
+        old = survivors < len(self)                  # survivors are sorted: old members first
+        kept = self.slots[survivors[old]]
+        newcomers = survivors[~old] - len(self)
+        if len(self.store) < self.capacity:
+            self.store = PathBatch.from_paths([np.zeros((2, 2))] * self.capacity)   # unused rows
+        taken = np.zeros(self.capacity, bool)
+        taken[kept] = True
+        free = np.flatnonzero(~taken)[:len(newcomers)]
+        self.store.put(free, candidates, newcomers)
+        self.slots = np.concatenate([kept, free])
+        self.objectives = objectives[survivors]
         self.cells = cells
         self._roulette = None
 
@@ -65,6 +88,10 @@ class Repository:
         if self._roulette is None:
             self._roulette = _SparseRoulette(self.cells)
         return self._roulette.draw(rng, size)
+
+    def copy_members(self, batch: PathBatch, rows: np.ndarray, members: np.ndarray) -> None:
+        """Overwrite ``rows`` of ``batch`` with the given members (indices from :meth:`select`)."""
+        batch.put(rows, self.store, self.slots[members])
 
     def _grid_cells(self, objectives: np.ndarray) -> np.ndarray:
         lo = objectives.min(axis=0)
