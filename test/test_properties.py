@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from moea_planner.core import (NoValidPathError, PlannerConfig, PlannerError, evaluate_path,
                                nondominated_mask, plan, safest_path, shortest_path)
+from moea_planner.core import World, seeding
 from moea_planner.core.seeding import widest_path
 
 from core_worlds import independent_clearance, independent_path_free, random_world
@@ -62,6 +63,45 @@ def test_shortest_path_matches_brute_force_visibility_graph(seed):
         return
     assert independent_path_free(world, path)
     assert evaluate_path(world, path)[0] == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_lazy_shortest_path_equals_the_full_visibility_graph(seed):
+    """The lazy search (widest-path seed) finds the same path as the cached full graph, on
+    random maps and on their eroded free space, and agrees when there is none."""
+    rng = np.random.default_rng(200 + seed)
+    world = random_world(rng, 10, size=10.0)
+    start, goal = np.array([0.3, 0.3]), np.array([9.7, 9.7])
+    if not world.is_free(np.array([start, goal])).all():
+        pytest.skip("random obstacles cover an endpoint")
+    eroded = world.free.buffer(-0.1, quad_segs=4)
+    worlds = [world] + [World(part) for part in getattr(eroded, "geoms", [eroded])
+                        if part.intersects(shapely.Point(start)) and part.intersects(shapely.Point(goal))]
+    for w in worlds:
+        try:
+            full = shortest_path(w, start, goal)
+        except NoValidPathError:
+            with pytest.raises(NoValidPathError):
+                shortest_path(World(w.free), start, goal, lazy=True)
+            continue
+        lazy = shortest_path(World(w.free), start, goal, lazy=True)
+        assert np.array_equal(lazy, full)
+
+
+def test_tangent_pairs_in_any_block_size_equal_the_pairwise_test(monkeypatch):
+    rng = np.random.default_rng(7)
+    world = random_world(rng, 12, size=10.0)
+    verts, prevs, nexts = seeding._reflex_vertices(world)
+    i, j = np.triu_indices(len(verts), 1)
+    both = seeding._tangent(verts[i], verts[j], prevs[i], nexts[i]) & \
+        seeding._tangent(verts[j], verts[i], prevs[j], nexts[j])
+    expected = set(zip(i[both].tolist(), j[both].tolist()))
+    assert 0 < len(expected) < len(i)
+    for block in (1, 7, 10_000_000):
+        monkeypatch.setattr(seeding, "_PAIRS_PER_BLOCK", block)
+        pairs = [(a, b) for bi, bj in seeding._tangent_pairs(verts, prevs, nexts)
+                 for a, b in zip(bi.tolist(), bj.tolist())]
+        assert len(pairs) == len(expected) and set(pairs) == expected
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from shapely.geometry.polygon import orient
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
@@ -73,8 +73,9 @@ def _reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.concatenate(verts), np.concatenate(prevs), np.concatenate(nexts)
 
 
-#: Vertex pairs examined per block when building the visibility graph.
-_PAIRS_PER_BLOCK = 2_000_000
+#: Vertex pairs examined per block when building the visibility graph: small enough that
+#: the block's temporaries stay in cache (NumPy then runs ~5× faster than on one (V, V) pass).
+_PAIRS_PER_BLOCK = 32_768
 
 
 def _tangent(end: np.ndarray, other: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
@@ -92,6 +93,33 @@ def _tangent_xy(dx, dy, px, py, nx, ny) -> np.ndarray:
     return (dx * py - dy * px) * (dx * ny - dy * nx) >= 0
 
 
+def _tangent_pairs(verts: np.ndarray, prevs: np.ndarray, nexts: np.ndarray):
+    """Vertex pairs (i < j) whose segment is tangent at both ends (:func:`_tangent`), the only
+    ones a shortest path can use, in blocks of rows: yields (i (P,), j (P,)) int64 arrays.
+
+    verts, prevs, nexts (V, 2): reflex vertices and their boundary neighbours. Per block of
+    rows the tangency at i is tested on all columns at once by broadcasting; the tangency at
+    j only for the pairs that passed (few: at most half, ~1 % on eroded maps' arcs).
+    """
+    n = len(verts)
+    # Offsets to each vertex's two boundary neighbours as 1-D component arrays.
+    px, py = (prevs - verts).T
+    nx, ny = (nexts - verts).T
+    vx, vy = verts.T
+    columns = np.arange(n)
+    rows_per_block = max(1, _PAIRS_PER_BLOCK // max(n, 1))
+    for first in range(0, n, rows_per_block):
+        block = columns[first:first + rows_per_block]
+        dx = vx[None, :] - vx[block, None]                 # (rows, V): edge i -> j
+        dy = vy[None, :] - vy[block, None]
+        at_i = _tangent_xy(dx, dy, px[block, None], py[block, None], nx[block, None],
+                           ny[block, None])
+        at_i &= columns[None, :] > block[:, None]
+        r, j = np.nonzero(at_i)
+        at_j = _tangent_xy(dx[r, j], dy[r, j], px[j], py[j], nx[j], ny[j])
+        yield block[r[at_j]], j[at_j]
+
+
 def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Reflex vertices and the visible, tangent vertex–vertex edges; cached per world.
 
@@ -99,24 +127,8 @@ def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     """
     def compute():
         verts, prevs, nexts = _reflex_vertices(world)
-        n = len(verts)
-        # Per vertex, the offsets to its two boundary neighbours as 1-D component arrays: the
-        # tangency test of a pair then needs only scalar gathers (the pairs are numerous).
-        px, py = (prevs - verts).T
-        nx, ny = (nexts - verts).T
         edges_i, edges_j = [], []
-        # Vertex pairs in blocks of rows so memory stays bounded (~2 M pairs at a time) on
-        # maps with thousands of vertices (occupancy grids).
-        rows_per_block = max(1, _PAIRS_PER_BLOCK // max(n, 1))
-        for first in range(0, n, rows_per_block):
-            block = np.arange(first, min(n, first + rows_per_block))
-            bi, j = np.nonzero(np.arange(n)[None, :] > block[:, None])
-            i = block[bi]
-            dx = verts[j, 0] - verts[i, 0]
-            dy = verts[j, 1] - verts[i, 1]
-            keep = (_tangent_xy(dx, dy, px[i], py[i], nx[i], ny[i])
-                    & _tangent_xy(dx, dy, px[j], py[j], nx[j], ny[j]))
-            i, j = i[keep], j[keep]
+        for i, j in _tangent_pairs(verts, prevs, nexts):
             visible = world.chords_free(verts[i], verts[j])
             edges_i.append(i[visible])
             edges_j.append(j[visible])
@@ -126,11 +138,16 @@ def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     return world.cached("visibility_graph", compute)
 
 
-def shortest_path(world: World, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
+                  lazy: bool = False) -> np.ndarray:
     """Exact Euclidean shortest collision-free path, (N, 2) float64 (start and goal included).
 
     The vertex–vertex part of the visibility graph is computed once per world; each call adds
-    only the edges from start and goal.
+    only the edges from start and goal. With ``lazy`` (for a world planned on once, such as
+    the widest-path seed's eroded region) no visibility graph is built: the search runs on
+    all candidate edges (tangent at their vertex ends) and checks only those of the route it
+    finds, dropping blocked ones and searching again until a route is free (lazy PRM, Bohlin &
+    Kavraki 2000). Both give the same path: the lazy route is never longer than any free one.
 
     Raises:
         NoValidPathError: start and goal are not connected in the free space.
@@ -138,24 +155,68 @@ def shortest_path(world: World, start: np.ndarray, goal: np.ndarray) -> np.ndarr
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     if world.segments_free(start[None], goal[None])[0]:
         return np.vstack([start, goal])
-    verts, prevs, nexts, vi, vj = _vertex_graph(world)
+    if lazy:
+        verts, prevs, nexts = _reflex_vertices(world)
+        pairs = list(_tangent_pairs(verts, prevs, nexts))
+        vi = np.concatenate([i for i, _ in pairs]) if pairs else np.empty(0, np.int64)
+        vj = np.concatenate([j for _, j in pairs]) if pairs else np.empty(0, np.int64)
+    else:
+        verts, prevs, nexts, vi, vj = _vertex_graph(world)
     nodes = np.vstack([start, goal, verts])
-    n = len(nodes)
     # Edges start/goal -> vertex, tangent at the vertex end.
     ends = np.repeat([0, 1], len(verts))
     k = np.tile(np.arange(len(verts)), 2)
     tangent = _tangent(verts[k], nodes[ends], prevs[k], nexts[k])
     ends, k = ends[tangent], k[tangent]
-    visible = world.chords_free(nodes[ends], verts[k])
-    i = np.concatenate([ends[visible], vi + 2])
-    j = np.concatenate([k[visible] + 2, vj + 2])
-    weights = np.linalg.norm(nodes[i] - nodes[j], axis=1)
-    graph = coo_matrix((weights, (i, j)), shape=(n, n)).tocsr()
-    dist, pred = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
-    if not np.isfinite(dist[1]):
+    if lazy:
+        route = _lazy_route(world, nodes, np.concatenate([ends, vi + 2]),
+                            np.concatenate([k + 2, vj + 2]))
+    else:
+        visible = world.chords_free(nodes[ends], verts[k])
+        i = np.concatenate([ends[visible], vi + 2])
+        j = np.concatenate([k[visible] + 2, vj + 2])
+        weights = np.linalg.norm(nodes[i] - nodes[j], axis=1)
+        graph = coo_matrix((weights, (i, j)), shape=(len(nodes), len(nodes))).tocsr()
+        dist, pred = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
+        route = _walk_back(pred, 1) if np.isfinite(dist[1]) else None
+    if route is None:
         raise NoValidPathError(
             f"no valid path from start ({start[0]:g}, {start[1]:g}) to goal ({goal[0]:g}, {goal[1]:g})")
-    return nodes[_walk_back(pred, 1)]
+    return nodes[route]
+
+
+def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -> list[int] | None:
+    """Shortest route from node 0 to node 1 over the free ones of the candidate edges
+    i[e] – j[e] (undirected, unchecked), checking edges only when a shortest route uses them;
+    node indices, or None when no route of free edges exists. nodes (N, 2)."""
+    n, count = len(nodes), len(i)
+    # One directed CSR graph holding both directions of every edge, so a blocked edge is
+    # dropped in place (weight +inf: never relaxes) instead of rebuilding the graph.
+    source, target = np.concatenate([i, j]), np.concatenate([j, i])
+    order = np.lexsort((target, source))                 # CSR order: by row, then column
+    slot = np.empty(2 * count, np.int64)
+    slot[order] = np.arange(2 * count)                   # CSR position of each entry
+    weights = np.linalg.norm(nodes[i] - nodes[j], axis=1)
+    graph = csr_matrix((np.concatenate([weights, weights])[order], target[order],
+                        np.searchsorted(source[order], np.arange(n + 1))), shape=(n, n))
+    checked = np.zeros(count, bool)
+    while True:
+        dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
+        if not np.isfinite(dist[1]):
+            return None
+        route = _walk_back(pred, 1)
+        a, b = np.array(route[:-1]), np.array(route[1:])
+        # The CSR position of entry (a, b), then its edge number.
+        position = np.array([graph.indptr[u] + np.searchsorted(
+            graph.indices[graph.indptr[u]:graph.indptr[u + 1]], v) for u, v in zip(a, b)])
+        edge = order[position] % count
+        todo = edge[~checked[edge]]
+        if len(todo) == 0:
+            return route
+        checked[todo] = True
+        blocked = todo[~world.chords_free(nodes[i[todo]], nodes[j[todo]])]
+        graph.data[slot[blocked]] = np.inf
+        graph.data[slot[blocked + count]] = np.inf
 
 
 def _walk_back(pred: np.ndarray, target: int) -> list[int]:
@@ -226,7 +287,7 @@ def widest_path(world: World, start: np.ndarray, goal: np.ndarray) -> np.ndarray
     """
     _, region = clearance_bottleneck(world, start, goal)
     if region is not None:
-        path = shortest_path(World(region), start, goal)
+        path = shortest_path(World(region), start, goal, lazy=True)
         if world.path_free(path):
             return path
     return shortest_path(world, start, goal)
