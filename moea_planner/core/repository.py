@@ -40,7 +40,7 @@ class Repository:
     def __init__(self, capacity: int, divisions: int):
         self.capacity = capacity
         self.divisions = divisions
-        self.store = PathBatch.empty()
+        self.store = PathBatch.from_paths([np.zeros((2, 2))] * capacity)   # all slots free
         self.slots = np.empty(0, np.int64)
         self.objectives = np.empty((0, 3))
         self.cells = np.empty(0, np.int64)
@@ -72,8 +72,6 @@ class Repository:
         old = survivors < len(self)                  # survivors are sorted: old members first
         kept = self.slots[survivors[old]]
         newcomers = survivors[~old] - len(self)
-        if len(self.store) < self.capacity:
-            self.store = PathBatch.from_paths([np.zeros((2, 2))] * self.capacity)   # unused rows
         taken = np.zeros(self.capacity, bool)
         taken[kept] = True
         free = np.flatnonzero(~taken)[:len(newcomers)]

@@ -193,26 +193,25 @@ def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -
     # One directed CSR graph holding both directions of every edge, so a blocked edge is
     # dropped in place (weight +inf: never relaxes) instead of rebuilding the graph.
     source, target = np.concatenate([i, j]), np.concatenate([j, i])
-    order = np.lexsort((target, source))                 # CSR order: by row, then column
+    key = source * n + target                            # CSR order: by row, then column
+    order = np.argsort(key)
+    key = key[order]
     slot = np.empty(2 * count, np.int64)
     slot[order] = np.arange(2 * count)                   # CSR position of each entry
     weights = np.linalg.norm(nodes[i] - nodes[j], axis=1)
     graph = csr_matrix((np.concatenate([weights, weights])[order], target[order],
-                        np.searchsorted(source[order], np.arange(n + 1))), shape=(n, n))
+                        np.searchsorted(key, np.arange(n + 1) * n)), shape=(n, n))
     checked = np.zeros(count, bool)
     while True:
         dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
         if not np.isfinite(dist[1]):
             return None
-        route = _walk_back(pred, 1)
-        a, b = np.array(route[:-1]), np.array(route[1:])
-        # The CSR position of entry (a, b), then its edge number.
-        position = np.array([graph.indptr[u] + np.searchsorted(
-            graph.indices[graph.indptr[u]:graph.indptr[u + 1]], v) for u, v in zip(a, b)])
-        edge = order[position] % count
+        route = np.array(_walk_back(pred, 1))
+        # The route's edges: the CSR positions of its entries (a, b), then their numbers.
+        edge = order[np.searchsorted(key, route[:-1] * n + route[1:])] % count
         todo = edge[~checked[edge]]
         if len(todo) == 0:
-            return route
+            return route.tolist()
         checked[todo] = True
         blocked = todo[~world.chords_free(nodes[i[todo]], nodes[j[todo]])]
         graph.data[slot[blocked]] = np.inf
