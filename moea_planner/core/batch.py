@@ -263,7 +263,7 @@ def _move(batch: PathBatch, moved, new_xy, new_clear, proven_free: bool) -> Path
         p0, p1 = gather(points, b, j), gather(points, b, j + 1)
         derived = _derived_bounds(batch, b, j, p0, p1, np.ones(len(b), bool), point_clear)
         if proven_free:
-            derived[np.isnan(derived[:, 0]) & (p0 != p1).any(axis=1)] = _FREE_UNMEASURED
+            derived[np.isnan(derived[:, 0]) & points_differ(p0, p1)] = _FREE_UNMEASURED
         scatter(segments, b, j, derived)
     return PathBatch(points, batch.counts.copy(), segments, np.full((B, 3), np.nan))
 
@@ -280,15 +280,14 @@ def _remove(batch: PathBatch, removed, proven_free: bool) -> PathBatch:
     rows, cols = nonzero_2d(keep)
     origin = np.full((B, width), K, np.int64)              # K = padding
     scatter(origin, rows, gather(rank, rows, cols), cols)
-    pad = origin == K
-    origin[pad] = np.broadcast_to((batch.counts - 1)[:, None], (B, width))[pad]
+    origin = np.where(origin == K, (batch.counts - 1)[:, None], origin)
     row_index = np.arange(B)[:, None]
     points = gather(batch.points, row_index, origin)
     left, right = origin[:, :-1], origin[:, 1:]
     spanning = _UNKNOWN
     if proven_free:
         # A zero-length segment stays unknown: evaluate discards it like a colliding one.
-        spanning = np.where((points[:, 1:] != points[:, :-1]).any(axis=2)[..., None],
+        spanning = np.where(points_differ(points[:, 1:], points[:, :-1])[..., None],
                             _FREE_UNMEASURED, _UNKNOWN)
     segments = np.where((right == left + 1)[..., None],
                         gather(batch.segments, row_index, np.minimum(left, K - 2)), spanning)
@@ -489,11 +488,18 @@ def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarr
     if point_clear is not None:
         upper = np.fmin(upper, point_clear)
     out = np.empty((len(b), 4))
-    ok = (lower > 0) & (p0 != p1).any(axis=1)
+    ok = (lower > 0) & points_differ(p0, p1)
     out[:, 0] = np.where(ok, lower, np.nan)
     out[:, 1] = np.where(ok, np.maximum(upper, lower), np.nan)
     out[:, 2:] = np.nan
     return out
+
+
+def points_differ(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Whether points p[..., :] and q[..., :] (..., 2) differ, (...) bool: ``(p != q).any(-1)``
+    without its reduction over a length-2 axis (~15 µs against ~2 µs per thousand points)."""
+    differ = p != q
+    return differ[..., 0] | differ[..., 1]
 
 
 def _squared_distance_to_segment(p: np.ndarray, a: np.ndarray, abx: np.ndarray,
@@ -524,7 +530,7 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
         a_pts, b_pts = gather(batch.points, b, j), gather(batch.points, b, j + 1)
         # A zero-length segment has no heading; such a child is discarded like a colliding one.
         free = world.segments_free(a_pts, b_pts)
-        free &= (a_pts != b_pts).any(axis=1)
+        free &= points_differ(a_pts, b_pts)
         cache = np.where(free[:, None], _FREE_UNMEASURED, _BLOCKED)
         scatter(batch.segments, b, j, cache)
     # Every segment is now blocked (INFEASIBLE < 0), free (>= 0) or padding (+inf): the

@@ -82,5 +82,7 @@ def batch_length_smoothness(points: np.ndarray, counts: np.ndarray) -> tuple[np.
     angles = _angle_between_xy(dx[:, :-1], dy[:, :-1], dx[:, 1:], dy[:, 1:])  # padding gives 0
     n_rotation = counts - 2
     total = angles.sum(axis=1)
-    smooth = np.divide(total, n_rotation, out=np.zeros_like(total), where=n_rotation > 0)
+    # No rotation point: every angle is padding, so total is 0 and 0 / 1 gives the 0 of eq. 5
+    # (np.divide's where= costs ~10 µs per call here).
+    smooth = total / np.maximum(n_rotation, 1)
     return length, smooth

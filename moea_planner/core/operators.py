@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .batch import PathBatch, splice, split_points
+from .batch import PathBatch, points_differ, splice, split_points
 from .indexing import gather, gather_field, nonzero_2d, scatter
 from .objectives import _angle_between
 from .seeding import sample_free_points
@@ -296,19 +296,16 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
                   & (clear_after[pending] > np.maximum(step, moved_after[pending])))
             exact = pending[~ok]
             if len(exact):
-                free = world.is_free(cand[exact])
-                sub = exact[free]
-                both = world.segments_free(np.concatenate([before[sub], cand[sub]]),
-                                           np.concatenate([cand[sub], after[sub]]))
-                free[free] = both[:len(sub)] & both[len(sub):]
-                ok[~ok] = free
+                # The moved point and both its new segments: one polyline per point.
+                ok[~ok] = world.polylines_free(np.stack([before[exact], cand[exact],
+                                                         after[exact]], axis=1))
             pending = pending[~ok]
             if len(pending) == 0:
                 break
             r3 = rng.random((len(pending), 1))
             cand[pending] = r3 * here[pending] + (1 - r3) * cand[pending]
         cand[pending] = here[pending]
-        changed = (cand != here).any(axis=1)
+        changed = points_differ(cand, here)
         scatter(points, rows, cols, cand)
         scatter(moved, rows[changed], cols[changed], True)
     # Every new segment passed the feasibility check above: evaluate need not ask again.
