@@ -311,7 +311,9 @@ def _move_and_insert(batch: PathBatch, moved, new_xy, insert_after, insert_xy, n
     pos = np.cumsum(per_j, axis=1) - per_j                 # output column of parent point j
     rows, j = nonzero_2d(real)
     out_col = gather(pos, rows, j)
-    points = np.empty((B, width, 2))
+    # Each row starts as copies of its goal (the parents' last column: the goal or its
+    # padding copy), so the output's padding needs no pass of its own.
+    points = np.repeat(batch.points[:, -1:], width, axis=1)
     scatter(points, rows, out_col, gather(src_points, rows, j))
     starts = np.zeros((B, width), np.int64)                # 1 where a parent point lands
     scatter(starts, rows, out_col, 1)
@@ -320,8 +322,6 @@ def _move_and_insert(batch: PathBatch, moved, new_xy, insert_after, insert_xy, n
     ins_xy = gather(insert_xy, ins_rows, ins_j)
     scatter(points, ins_rows, ins_col, ins_xy)
     slot = np.arange(width)[None, :]
-    pad = slot >= counts[:, None]
-    points = np.where(pad[..., None], gather(points, np.arange(B), counts - 1)[:, None, :], points)
     # Output segment c lies on parent segment (number of parent points up to c) - 1.
     parent = np.minimum(np.cumsum(starts[:, :-1], axis=1) - 1, K - 2)
     segments = gather(batch.segments, np.arange(B)[:, None], parent)
@@ -524,9 +524,8 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
     the pessimistic safety −min(lower bounds) until ``settle_safety`` runs. Infeasible rows
     get NaN objectives.
     """
-    unknown = np.isnan(batch.seg_clear)
-    if unknown.any():
-        b, j = nonzero_2d(unknown)
+    b, j = nonzero_2d(np.isnan(batch.seg_clear))          # segments with nothing cached
+    if len(b):
         a_pts, b_pts = gather(batch.points, b, j), gather(batch.points, b, j + 1)
         # A zero-length segment has no heading; such a child is discarded like a colliding one.
         free = world.segments_free(a_pts, b_pts)

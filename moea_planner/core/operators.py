@@ -162,6 +162,7 @@ def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
     keep = np.zeros((B, K), bool)
     keep[:, 0] = True
     columns = np.arange(K)[None, :]
+    rows_all = np.arange(B)
     while True:
         active = current < last
         if not active.any():
@@ -179,7 +180,7 @@ def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> Path
         # Farthest visible j, else the next point.
         far = np.where(visible.any(axis=1), K - 1 - np.argmax(visible[:, ::-1], axis=1), current + 1)
         nxt = np.where(active, far, current)
-        keep[np.nonzero(active)[0], nxt[active]] = True
+        scatter(keep, rows_all, nxt, True)      # finished rows re-mark their last kept point
         current = nxt
     real = columns < parents.counts[:, None]
     # Every kept shortcut was proved free above: evaluate need not ask Shapely again.
@@ -210,8 +211,10 @@ def _shortcut_within_clearance(batch: PathBatch, current: np.ndarray, r: np.ndar
     column = np.arange(K)[None, :]
     between = (column > i[:, None]) & (column < j[:, None])
     h = np.where(between, offset, 0.0).max(axis=1) / np.where(length > 0, length, np.inf)
-    clear = np.where(column[:, :-1] >= i[:, None], batch.seg_clear[r], np.inf)
-    lowest = np.minimum.accumulate(clear, axis=1)[np.arange(len(r)), j - 1]
+    # Least clearance of the segments from each row's current point on: one running minimum
+    # per row (B, K-1), not per pair.
+    from_current = np.where(column[:, :-1] >= current[:, None], batch.seg_clear, np.inf)
+    lowest = gather(np.minimum.accumulate(from_current, axis=1), r, j - 1)
     return (length > 0) & (h < lowest)
 
 

@@ -24,11 +24,22 @@ def dominated_by(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
     # contiguous columns, twice as fast as on the strided columns of (N, k) and (M, k).
     p = np.ascontiguousarray(points.T)[:, :, None]
     r = np.ascontiguousarray(reference.T)[:, None, :]
-    no_worse, better = r[0] <= p[0], r[0] < p[0]
+    no_worse = r[0] <= p[0]
     for k in range(1, points.shape[1]):
         no_worse &= r[k] <= p[k]
-        better |= r[k] < p[k]
-    return (no_worse & better).any(axis=1)
+    dominated = no_worse.any(axis=1)
+    # A reference row no worse than p dominates it unless it equals p, which needs p's first
+    # objective among the reference's: only such rows (exact ties, rare) take the strict test.
+    # Float comparisons are the cost here (~15 µs per 100 × 300), boolean ops ~1 µs.
+    firsts = np.sort(reference[:, 0])
+    at = np.minimum(np.searchsorted(firsts, points[:, 0]), len(firsts) - 1)
+    tied = np.flatnonzero(dominated & (firsts[at] == points[:, 0]))
+    if len(tied):
+        better = r[0] < p[0][tied]
+        for k in range(1, points.shape[1]):
+            better |= r[k] < p[k][tied]
+        dominated[tied] = (no_worse[tied] & better).any(axis=1)
+    return dominated
 
 
 def best_compromise(objectives: np.ndarray) -> int:
