@@ -177,22 +177,3 @@ def test_chords_free_equals_segments_free_on_random_chords(core_vertex_limit, mo
     assert 0 < expected.sum() < len(a)
     assert np.array_equal(world.chords_free(a, b), expected)
 
-
-def test_polylines_free_equals_its_point_and_segments_free():
-    """One covers query per two-segment polyline a → p → c answers exactly what the position
-    update asked before in three (p free, a → p free, p → c free), including bends at an
-    obstacle vertex, along an edge, on the border and through an obstacle's corner."""
-    world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]], [[1, 7], [3, 7], [2, 9]]],
-                                   bounds=[0, 0, 10, 10])
-    rng = np.random.default_rng(5)
-    a, p, c = (rng.uniform(-1, 11, (500, 2)) for _ in range(3))
-    # Near-misses too: p a small step from a, c, or an obstacle vertex.
-    p[:100] = a[:100] + rng.normal(0, 0.3, (100, 2))
-    special = np.array([[[3, 3], [4, 4], [7, 3]], [[3, 4], [4, 4], [4, 6]], [[4, 3], [4, 4], [5, 3]],
-                        [[0, 5], [0, 0], [5, 0]], [[5, 3], [6, 4], [7, 5]], [[2, 2], [2, 2], [8, 2]],
-                        [[4, 7], [5, 5], [6, 7]], [[1, 1], [9, 1], [9, 9]]], float)
-    a, p, c = (np.vstack([x, special[:, k]]) for k, x in enumerate((a, p, c)))
-    expected = world.is_free(p) & world.segments_free(a, p) & world.segments_free(p, c)
-    assert 0 < expected.sum() < len(a)
-    assert expected[-8:].tolist() == [True, True, True, True, True, True, False, True]
-    assert np.array_equal(world.polylines_free(np.stack([a, p, c], axis=1)), expected)

@@ -299,9 +299,12 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
                   & (clear_after[pending] > np.maximum(step, moved_after[pending])))
             exact = pending[~ok]
             if len(exact):
-                # The moved point and both its new segments: one polyline per point.
-                ok[~ok] = world.polylines_free(np.stack([before[exact], cand[exact],
-                                                         after[exact]], axis=1))
+                free = world.is_free(cand[exact])
+                sub = exact[free]
+                both = world.segments_free(np.concatenate([before[sub], cand[sub]]),
+                                           np.concatenate([cand[sub], after[sub]]))
+                free[free] = both[:len(sub)] & both[len(sub):]
+                ok[~ok] = free
             pending = pending[~ok]
             if len(pending) == 0:
                 break

@@ -175,12 +175,6 @@ class World:
         """Whether each segment a[i]→b[i] is covered by the free space. (N, 2), (N, 2) -> (N,) bool."""
         return shapely.covers(self.free, _segments(a, b))
 
-    def polylines_free(self, vertices: np.ndarray) -> np.ndarray:
-        """Whether each polyline vertices[i] (N, M, 2), M >= 2, is covered by the free space:
-        all its M − 1 segments (and so its vertices) are, in one GEOS query per polyline
-        instead of one per segment. (N,) bool."""
-        return shapely.covers(self.free, shapely.linestrings(np.asarray(vertices, dtype=float)))
-
     def chords_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """:meth:`segments_free`, faster when most segments are blocked (long chords across the
         map: shortcuts, visibility-graph edges). (N, 2), (N, 2) -> (N,) bool.
