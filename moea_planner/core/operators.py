@@ -287,24 +287,18 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
         cand = here + np.minimum(np.maximum(v, -vmax), vmax)
         # Exact shortcut: if both ends of a segment move by at most d, every point of the new
         # segment lies within d of the old one, so it is free when the old segment's cached
-        # clearance exceeds d (NaN or negative clearances never pass).
+        # clearance exceeds d (NaN or negative clearances never pass). ``limit``: the largest
+        # move of the point itself that both its segments allow (-inf: none).
         clear_before = gather_field(parents.segments, rows, cols - 1, 0)
         clear_after = gather_field(parents.segments, rows, cols, 0)
         moved_before = _norms(before - gather(parents.points, rows, cols - 1))
         moved_after = _norms(after - gather(parents.points, rows, cols + 1))
+        limit = np.where((clear_before > moved_before) & (clear_after > moved_after),
+                         np.minimum(clear_before, clear_after), -np.inf)
         pending = np.arange(len(rows))
         for _ in range(max_shrink_steps):
-            step = _norms(cand[pending] - here[pending])
-            ok = ((clear_before[pending] > np.maximum(step, moved_before[pending]))
-                  & (clear_after[pending] > np.maximum(step, moved_after[pending])))
-            exact = pending[~ok]
-            if len(exact):
-                free = world.is_free(cand[exact])
-                sub = exact[free]
-                both = world.segments_free(np.concatenate([before[sub], cand[sub]]),
-                                           np.concatenate([cand[sub], after[sub]]))
-                free[free] = both[:len(sub)] & both[len(sub):]
-                ok[~ok] = free
+            ok = _move_ok(world, here[pending], cand[pending], before[pending], after[pending],
+                          limit[pending])
             pending = pending[~ok]
             if len(pending) == 0:
                 break
@@ -316,6 +310,22 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
         scatter(moved, rows[changed], cols[changed], True)
     # Every new segment passed the feasibility check above: evaluate need not ask again.
     return splice(parents, moved=moved, new_xy=points, proven_free=True)
+
+
+def _move_ok(world: World, here: np.ndarray, cand: np.ndarray, before: np.ndarray,
+             after: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Whether each candidate cand[i] and both its segments before[i] → cand[i] → after[i]
+    are free, (N,) bool: by the within-clearance shortcut (a move below limit[i]) or Shapely."""
+    ok = limit > _norms(cand - here)
+    exact = np.flatnonzero(~ok)
+    if len(exact):
+        free = world.is_free(cand[exact])
+        sub = exact[free]
+        both = world.segments_free(np.concatenate([before[sub], cand[sub]]),
+                                   np.concatenate([cand[sub], after[sub]]))
+        free[free] = both[:len(sub)] & both[len(sub):]
+        ok[exact] = free
+    return ok
 
 
 def _norms(v: np.ndarray) -> np.ndarray:
