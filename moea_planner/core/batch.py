@@ -540,7 +540,8 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
     objectives = np.empty((len(batch), 3))
     objectives[:, 0], objectives[:, 2] = length, smooth
     np.negative(least, out=objectives[:, 1])
-    objectives[~feasible] = np.nan
+    if not feasible.all():                  # boolean assignment costs more than the test
+        objectives[~feasible] = np.nan
     batch.objectives = objectives
     if exact_safety:
         settle_safety(world, batch)
