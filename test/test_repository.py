@@ -84,6 +84,10 @@ def test_dominated_by_matches_the_definition():
     points = rng.integers(0, 4, (60, 3)).astype(float)     # many ties
     reference = rng.integers(0, 4, (40, 3)).astype(float)
     expected = [any((r <= p).all() and (r < p).any() for r in reference) for p in points]
+    # Points equal to a reference row take dominated_by's strict path: make sure there are
+    # some that are dominated and some that are not.
+    tied = [any((r == p).all() for r in reference) for p in points]
+    assert {e for e, t in zip(expected, tied) if t} == {True, False}
     assert dominated_by(points, reference).tolist() == expected
     assert dominated_by(points[:0], reference).shape == (0,)
     assert not dominated_by(points, reference[:0]).any()

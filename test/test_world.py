@@ -176,4 +176,3 @@ def test_chords_free_equals_segments_free_on_random_chords(core_vertex_limit, mo
     expected = world.segments_free(a, b)
     assert 0 < expected.sum() < len(a)
     assert np.array_equal(world.chords_free(a, b), expected)
-
