@@ -121,21 +121,21 @@ class PathBatch:
         take-and-pad copies of the rows)."""
         if len(rows) == 0:
             return
-        counts = other.counts if source is None else other.counts[source]
+        pick = slice(None) if source is None else source
+        counts = other.counts[pick]
         need = max(int(counts.max()), 2)
         if need > self.width:
             wider = self.padded_to(need)
             self.points, self.segments = wider.points, wider.segments
         width = min(self.width, other.width)      # other's columns beyond it are padding
-        points = other.points[:, :width] if source is None else other.points[source, :width]
+        points = other.points[pick, :width]
         self.points[rows, :width] = points
-        self.segments[rows, :width - 1] = (other.segments[:, :width - 1] if source is None
-                                           else other.segments[source, :width - 1])
+        self.segments[rows, :width - 1] = other.segments[pick, :width - 1]
         if width < self.width:
             self.points[rows, width:] = points[:, -1:]
             self.segments[rows, width - 1:] = _PADDING
         self.counts[rows] = counts
-        self.objectives[rows] = other.objectives if source is None else other.objectives[source]
+        self.objectives[rows] = other.objectives[pick]
 
     def padded_to(self, width: int) -> "PathBatch":
         """The same paths padded to ``width`` points (>= self.width)."""
@@ -165,7 +165,7 @@ class PathBatch:
         """The selected rows of several batches, in order, as one new batch only as wide as
         its longest path needs: each part is (batch, row indices), None for all its rows.
         Every row is copied once (no intermediate take)."""
-        chosen = [(b, rows, b.counts if rows is None else b.counts[rows]) for b, rows in parts]
+        chosen = [(b, rows, b.counts[slice(None) if rows is None else rows]) for b, rows in parts]
         chosen = [part for part in chosen if len(part[2])]
         if not chosen:
             return PathBatch.empty()
@@ -178,18 +178,16 @@ class PathBatch:
         for b, rows, counts in chosen:
             out = slice(start, start + len(counts))
             w = min(width, b.width)                # b's columns beyond it are padding
-            if rows is None:
-                points[out, :w], segments[out, :w - 1] = b.points[:, :w], b.segments[:, :w - 1]
-                objectives[out] = b.objectives
-            elif w == width == b.width:
+            if rows is not None and w == width == b.width:
                 # Straight into place, no temporary ("raise" would buffer the output; these
                 # row indices come from nonzero/selection, so "clip" never clips).
                 np.take(b.points, rows, axis=0, out=points[out], mode="clip")
                 np.take(b.segments, rows, axis=0, out=segments[out], mode="clip")
                 np.take(b.objectives, rows, axis=0, out=objectives[out], mode="clip")
             else:
-                points[out, :w], segments[out, :w - 1] = b.points[rows, :w], b.segments[rows, :w - 1]
-                objectives[out] = b.objectives[rows]
+                pick = slice(None) if rows is None else rows
+                points[out, :w], segments[out, :w - 1] = b.points[pick, :w], b.segments[pick, :w - 1]
+                objectives[out] = b.objectives[pick]
             if w < width:
                 points[out, w:] = points[out, w - 1:w]
                 segments[out, w - 1:] = _PADDING
