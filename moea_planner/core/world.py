@@ -26,6 +26,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
+from .boundary_tiles import TiledBoundary
 from .errors import (
     EndpointInvalidError,
     GoalOccupiedError,
@@ -107,6 +108,7 @@ class World:
             shapely.prepare(component)
         self._cache: dict = {}
         self._core = None                # see _obstacle_core
+        self._tiled = None               # see critical_points
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -226,8 +228,15 @@ class World:
 
     def critical_points(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The point of each segment a[i]→b[i] closest to the free-space boundary (§4.2), and
-        that distance (the segment's clearance). Returns ((N, 2), (N,) float64)."""
-        lines = shapely.shortest_line(_segments(a, b), self.boundary)
+        that distance (the segment's clearance). Returns ((N, 2), (N,) float64).
+
+        Each segment is measured against the boundary copy of its map tile, whose rings are
+        sorted nearest first (:class:`~.boundary_tiles.TiledBoundary`, built on first use):
+        the plain boundary's answers, except that where two rings are exactly equally near
+        the critical point is the one towards the ring that comes first in the tile's order."""
+        if self._tiled is None:
+            self._tiled = TiledBoundary(self.boundary, self.bounds)
+        lines = shapely.shortest_line(_segments(a, b), self._tiled.for_segments(a, b))
         ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)   # [on the segment, on the boundary]
         gap = ends[:, 1] - ends[:, 0]
         return ends[:, 0], np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
