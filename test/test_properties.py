@@ -65,10 +65,13 @@ def test_shortest_path_matches_brute_force_visibility_graph(seed):
     assert evaluate_path(world, path)[0] == pytest.approx(expected, rel=1e-9)
 
 
+@pytest.mark.parametrize("check_cost", [seeding._CHECK_COST_IN_SCANS, 3, 0])
 @pytest.mark.parametrize("seed", range(8))
-def test_lazy_shortest_path_equals_the_full_visibility_graph(seed):
+def test_lazy_shortest_path_equals_the_full_visibility_graph(seed, check_cost, monkeypatch):
     """The lazy search (widest-path seed) finds the same path as the cached full graph, on
-    random maps and on their eroded free space, and agrees when there is none."""
+    random maps and on their eroded free space, and agrees when there is none; also when it
+    switches to checking every remaining candidate early (check_cost 3) or at once (0)."""
+    monkeypatch.setattr(seeding, "_CHECK_COST_IN_SCANS", check_cost)
     rng = np.random.default_rng(200 + seed)
     world = random_world(rng, 10, size=10.0)
     start, goal = np.array([0.3, 0.3]), np.array([9.7, 9.7])
@@ -86,6 +89,23 @@ def test_lazy_shortest_path_equals_the_full_visibility_graph(seed):
             continue
         lazy = shortest_path(World(w.free), start, goal, lazy=True)
         assert np.array_equal(lazy, full)
+
+
+def test_lazy_search_checks_all_candidates_once_its_rounds_cost_more(monkeypatch):
+    """With the switch at once (cost 0) the lazy search checks every candidate in its first
+    round and finishes in the second; by default it checks only the edges of its routes."""
+    world = random_world(np.random.default_rng(213), 10, size=10.0)    # 16 rounds by default
+    start, goal = np.array([0.3, 0.3]), np.array([9.7, 9.7])
+    checked = []
+    original = World.chords_free
+    monkeypatch.setattr(World, "chords_free", lambda self, a, b: checked.append(len(a)) or original(self, a, b))
+    lazy = shortest_path(World(world.free), start, goal, lazy=True)
+    default_rounds, default_chords = len(checked), sum(checked)
+    checked.clear()
+    monkeypatch.setattr(seeding, "_CHECK_COST_IN_SCANS", 0)
+    assert np.array_equal(shortest_path(World(world.free), start, goal, lazy=True), lazy)
+    assert len(checked) == 1 and checked[0] > default_chords
+    assert default_rounds > 1
 
 
 def test_tangent_pairs_in_any_block_size_equal_the_pairwise_test(monkeypatch):

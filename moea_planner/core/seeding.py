@@ -77,6 +77,13 @@ def _reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 #: the block's temporaries stay in cache (NumPy then runs ~5× faster than on one (V, V) pass).
 _PAIRS_PER_BLOCK = 32_768
 
+#: What checking one candidate chord (``World.chords_free``, ~6 µs) costs in Dijkstra's scans
+#: of one graph entry (~18 ns), measured on random 300-obstacle maps. The lazy search checks
+#: all remaining candidates at once when its rounds have scanned this many entries per
+#: unchecked candidate: a map with many blocked candidates then costs at most about twice
+#: checking everything up front, instead of one Dijkstra round per few blocked chords.
+_CHECK_COST_IN_SCANS = 350
+
 
 def _tangent(end: np.ndarray, other: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
     """Whether the edge end → other leaves the reflex vertex ``end`` without entering the
@@ -202,8 +209,10 @@ def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -
     graph = csr_matrix((np.concatenate([weights, weights])[order], target[order],
                         np.searchsorted(key, np.arange(n + 1) * n)), shape=(n, n))
     checked = np.zeros(count, bool)
+    scanned = 0                                          # graph entries Dijkstra has scanned
     while True:
         dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
+        scanned += 2 * count
         if not np.isfinite(dist[1]):
             return None
         route = np.array(_walk_back(pred, 1))
@@ -212,6 +221,9 @@ def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -
         todo = edge[~checked[edge]]
         if len(todo) == 0:
             return route.tolist()
+        unchecked = np.flatnonzero(~checked)
+        if scanned >= _CHECK_COST_IN_SCANS * len(unchecked):
+            todo = unchecked         # more rounds would cost more than checking them all now
         checked[todo] = True
         blocked = todo[~world.chords_free(nodes[i[todo]], nodes[j[todo]])]
         graph.data[slot[blocked]] = np.inf
