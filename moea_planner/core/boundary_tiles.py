@@ -44,7 +44,7 @@ class TiledBoundary:
         self.boundary = boundary
         self.origin = np.array([xmin, ymin])
         self.tiles = tiles if len(rings) > 1 and tiles >= 2 and xmax > xmin and ymax > ymin else 0
-        self.copies = None
+        self.copies = self.scale = None
         if self.tiles:
             self.scale = self.tiles / np.array([xmax - xmin, ymax - ymin])   # tiles per map unit
             ix, iy = np.divmod(np.arange(self.tiles * self.tiles), self.tiles)
