@@ -108,7 +108,6 @@ class World:
             shapely.prepare(component)
         self._cache: dict = {}
         self._core = None                # see _obstacle_core
-        self._tiled = None               # see critical_points
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -155,8 +154,9 @@ class World:
 
     def cached(self, key, compute):
         """Memoise ``compute()`` under ``key`` for this world (it never changes once built):
-        the seeding step keeps its visibility graph and clearance grids here, and the MOEA its
-        safety-grid clearances, so later plans on the same map skip that work."""
+        the seeding step keeps its visibility graph and clearance grids here, the MOEA its
+        safety-grid clearances and :meth:`critical_points` its tiled boundary, so later plans
+        on the same map skip that work."""
         if key not in self._cache:
             self._cache[key] = compute()
         return self._cache[key]
@@ -234,9 +234,8 @@ class World:
         sorted nearest first (:class:`~.boundary_tiles.TiledBoundary`, built on first use):
         the plain boundary's answers, except that where two rings are exactly equally near
         the critical point is the one towards the ring that comes first in the tile's order."""
-        if self._tiled is None:
-            self._tiled = TiledBoundary(self.boundary, self.bounds)
-        lines = shapely.shortest_line(_segments(a, b), self._tiled.for_segments(a, b))
+        tiled = self.cached("tiled_boundary", lambda: TiledBoundary(self.boundary, self.bounds))
+        lines = shapely.shortest_line(_segments(a, b), tiled.for_segments(a, b))
         ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)   # [on the segment, on the boundary]
         gap = ends[:, 1] - ends[:, 0]
         return ends[:, 0], np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
