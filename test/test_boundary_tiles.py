@@ -1,4 +1,5 @@
-"""TiledBoundary: per-tile copies of the boundary give the plain boundary's nearest points."""
+"""TiledBoundary: per-tile copies of the boundary, sorted and pruned, give the plain boundary's
+nearest points."""
 from __future__ import annotations
 
 import numpy as np
@@ -78,15 +79,79 @@ def test_each_copy_holds_every_ring_nearest_first():
         assert np.all(np.diff(distances) >= 0)
 
 
+def _rings(geometry) -> list[bytes]:
+    return [shapely.to_wkb(g) for g in geometry.geoms]
+
+
+def _is_subsequence(part: list, whole: list) -> bool:
+    remaining = iter(whole)
+    return all(any(item == other for other in remaining) for item in part)
+
+
 def test_segments_go_to_the_tile_of_their_midpoint_clipped_to_the_map():
     world = random_world(np.random.default_rng(5), 6)          # bounds 0..100, 16 × 16 tiles
     tiled = TiledBoundary(world.boundary, world.bounds)
     assert tiled.tiles == 16                                    # 6.25 map units per tile
-    a = np.array([[1.0, 1.0], [-50.0, 50.0], [99.0, 99.0], [40.0, 60.0]])
-    b = np.array([[3.0, 1.0], [-40.0, 50.0], [140.0, 140.0], [60.0, 40.0]])
-    # midpoints (2, 1), (-45, 50), (119.5, 119.5), (50, 50) -> tiles (0, 0), (0, 8), (15, 15), (8, 8)
+    a = np.array([[1.0, 1.0], [-50.0, 50.0], [99.0, 99.0], [40.0, 60.0], [2.0, 2.0]])
+    b = np.array([[3.0, 1.0], [-40.0, 50.0], [140.0, 140.0], [60.0, 40.0], [98.0, 98.0]])
+    # midpoints (2, 1), (-45, 50), (119.5, 119.5), (50, 50), (50, 50) -> tiles (0, 0), (0, 8),
+    # (15, 15), (8, 8), (8, 8); the second and third lie outside the map and the last is
+    # longer than the longest class: those get the tile's whole copy, the others a pruned one.
     chosen = tiled.for_segments(a, b)
-    assert [g is tiled.copies[i] for g, i in zip(chosen, [0, 8, 255, 136])] == [True] * 4
+    tiles = [0, 8, 255, 136, 136]
+    assert [g is tiled.copies[t] for g, t in zip(chosen, tiles)] == [False, True, True, False, True]
+    for g, t in zip(chosen, tiles):
+        assert _is_subsequence(_rings(g), _rings(tiled.copies[t]))
+
+
+def test_pruned_copies_keep_the_tile_order_and_drop_most_rings():
+    world = random_world(np.random.default_rng(11), 30)
+    tiled = TiledBoundary(world.boundary, world.bounds)
+    T, C = tiled.tiles, len(tiled.half_lengths)
+    assert C == len(boundary_tiles.HALF_LENGTH_CLASSES)
+    sizes = []
+    for tile in range(T * T):
+        whole = _rings(tiled.copies[tile])
+        row = tiled.table[tile * (C + 1):(tile + 1) * (C + 1)]
+        assert row[-1] is tiled.copies[tile]
+        previous = []
+        for copy in row:
+            rings = _rings(copy)
+            assert rings[0] == whole[0]                        # the ring nearest the centre
+            assert _is_subsequence(rings, whole)
+            assert _is_subsequence(previous, rings)            # classes are nested
+            previous = rings
+        sizes.append(len(_rings(row[0])))
+    assert np.mean(sizes) < 0.5 * len(world.boundary.geoms)    # pruning does prune
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_pruned_copies_answer_as_the_whole_copy_bit_for_bit(seed):
+    """Segments of every length class, in every tile, some with midpoints outside the map."""
+    rng = np.random.default_rng(seed)
+    world = random_world(rng, 25)
+    tiled = TiledBoundary(world.boundary, world.bounds)
+    a = rng.uniform(-5, 105, (3000, 2))
+    length = np.exp(rng.uniform(np.log(0.01), np.log(150), 3000))
+    angle = rng.uniform(0, 2 * np.pi, 3000)
+    b = a + length[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    tile = np.clip(((a + b) * 0.5 - tiled.origin) * tiled.scale, 0, tiled.tiles - 1).astype(int)
+    whole = tiled.copies[tile[:, 0] * tiled.tiles + tile[:, 1]]
+    chosen = tiled.for_segments(a, b)
+    assert sum(g is not w for g, w in zip(chosen, whole)) > len(a) // 2
+    assert np.array_equal(shapely.get_coordinates(shapely.shortest_line(lines, chosen)),
+                          shapely.get_coordinates(shapely.shortest_line(lines, whole)))
+
+
+def test_pruned_copies_over_their_budget_are_left_out(monkeypatch):
+    world = random_world(np.random.default_rng(3), 8)
+    monkeypatch.setattr(boundary_tiles, "MAX_PRUNED_COORDINATES", 0)
+    tiled = TiledBoundary(world.boundary, world.bounds)
+    assert tiled.tiles == 16 and len(tiled.half_lengths) == 0
+    assert all(g is c for g, c in zip(tiled.table, tiled.copies))
+    a = np.array([[10.0, 10.0], [50.0, 50.0]])
+    assert list(tiled.for_segments(a, a + 1)) == [tiled.copies[1 * 16 + 1], tiled.copies[8 * 16 + 8]]
 
 
 def test_one_ring_or_too_many_coordinates_leave_the_boundary_as_it_is(monkeypatch):

@@ -231,9 +231,10 @@ class World:
         that distance (the segment's clearance). Returns ((N, 2), (N,) float64).
 
         Each segment is measured against the boundary copy of its map tile, whose rings are
-        sorted nearest first (:class:`~.boundary_tiles.TiledBoundary`, built on first use):
-        the plain boundary's answers, except that where two rings are exactly equally near
-        the critical point is the one towards the ring that comes first in the tile's order."""
+        sorted nearest first and pruned to those that could be nearest to a segment of its
+        length (:class:`~.boundary_tiles.TiledBoundary`, built on first use): the plain
+        boundary's answers, except that where two rings are exactly equally near the critical
+        point is the one towards the ring that comes first in the tile's order."""
         tiled = self.cached("tiled_boundary", lambda: TiledBoundary(self.boundary, self.bounds))
         lines = shapely.shortest_line(_segments(a, b), tiled.for_segments(a, b))
         ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)   # [on the segment, on the boundary]
