@@ -128,3 +128,15 @@ def test_members_keep_their_own_paths_through_slot_reuse(seed):
         for row, member in enumerate(picks):
             assert np.array_equal(target.path(row), members.path(member))
             assert np.array_equal(target.objectives[row], rep.objectives[member])
+
+
+@pytest.mark.parametrize("size", [0, 1, 7, 300])
+def test_members_by_cell_groups_members_in_cell_then_index_order(size):
+    from moea_planner.core.repository import _members_by_cell
+    rng = np.random.default_rng(size)
+    cells = rng.integers(0, 40 if size < 100 else 1728, size)
+    order, first, counts = _members_by_cell(cells)
+    occupied = np.unique(cells)                               # the obvious version
+    assert len(first) == len(counts) == len(occupied) and counts.sum() == size
+    for cell, start, count in zip(occupied, first, counts):
+        assert order[start:start + count].tolist() == np.flatnonzero(cells == cell).tolist()

@@ -140,6 +140,10 @@ class _SparseRoulette:
 def _members_by_cell(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Members grouped by occupied grid cell: cell c (in ascending cell id) holds members
     ``order[first[c] : first[c] + counts[c]]`` in index order. cells (M,) -> three arrays."""
-    _, inverse, counts = np.unique(cells, return_inverse=True, return_counts=True)
-    return (np.argsort(inverse, kind="stable"), np.concatenate([[0], np.cumsum(counts)[:-1]]),
-            counts)
+    # One stable sort (np.unique with inverse and counts sorts and scans twice as much).
+    order = cells.argsort(kind="stable")
+    grouped = cells[order]
+    starts = np.ones(len(cells), bool)                     # where a new cell begins
+    starts[1:] = grouped[1:] != grouped[:-1]
+    first = np.flatnonzero(starts)
+    return order, first, np.diff(np.append(first, len(cells)))
