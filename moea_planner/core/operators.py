@@ -315,16 +315,15 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
 def _move_ok(world: World, here: np.ndarray, cand: np.ndarray, before: np.ndarray,
              after: np.ndarray, limit: np.ndarray) -> np.ndarray:
     """Whether each candidate cand[i] and both its segments before[i] → cand[i] → after[i]
-    are free, (N,) bool: by the within-clearance shortcut (a move below limit[i]) or Shapely."""
+    are free, (N,) bool: by the within-clearance shortcut (a move below limit[i]) or Shapely
+    (two covered segments also prove their common point free; a point test first costs more
+    than it spares: on potholes E only ~3 % of the candidates lie inside an obstacle)."""
     ok = limit > _norms(cand - here)
     exact = np.flatnonzero(~ok)
     if len(exact):
-        free = world.is_free(cand[exact])
-        sub = exact[free]
-        both = world.segments_free(np.concatenate([before[sub], cand[sub]]),
-                                   np.concatenate([cand[sub], after[sub]]))
-        free[free] = both[:len(sub)] & both[len(sub):]
-        ok[exact] = free
+        both = world.segments_free(np.concatenate([before[exact], cand[exact]]),
+                                   np.concatenate([cand[exact], after[exact]]))
+        ok[exact] = both[:len(exact)] & both[len(exact):]
     return ok
 
 
