@@ -47,8 +47,10 @@ HALF_LENGTH_CLASSES = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 #: for 2 × 2 copies (an occupancy grid's) stays as it is.
 MAX_COORDINATES = 1_000_000
 
-#: The pruned copies may hold this many coordinates in all; over it they are left out.
-MAX_PRUNED_COORDINATES = 1_000_000
+#: The pruned copies may hold this many coordinates in all (32 MB); over it they are left out.
+#: 1000 random obstacles (6 100 vertices, 12 × 12 tiles) need 1.2 million, and their nearest-
+#: point queries then meet 42 rings instead of 696: the MOEA's part of the run halves.
+MAX_PRUNED_COORDINATES = 2_000_000
 
 
 class TiledBoundary:
