@@ -103,9 +103,6 @@ class TiledBoundary:
         half_diagonal = 0.5 * math.hypot(*size)
         # Whole copies as the fallback of every class (the last column).
         table = np.repeat(self.copies[:, None], C + 1, axis=1)
-        if C == 0:
-            self.table = table.ravel()
-            return
         nearest = shapely.distance(self.boundary, shapely.points(lo + 0.5 * size))   # (T²,)
         lower = np.take_along_axis(_distance_lower(lo, lo + size, rings), order, axis=1)
         # A hair above rounding: a kept ring's bound may be a little loose, a pruned ring is
