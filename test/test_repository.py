@@ -4,7 +4,7 @@ import pytest
 
 from moea_planner.core.batch import PathBatch
 from moea_planner.core.pareto import best_compromise, nondominated_mask
-from moea_planner.core.repository import Repository
+from moea_planner.core.repository import Repository, _members_by_cell
 
 
 def _fake_batch(objectives):
@@ -132,7 +132,6 @@ def test_members_keep_their_own_paths_through_slot_reuse(seed):
 
 @pytest.mark.parametrize("size", [0, 1, 7, 300])
 def test_members_by_cell_groups_members_in_cell_then_index_order(size):
-    from moea_planner.core.repository import _members_by_cell
     rng = np.random.default_rng(size)
     cells = rng.integers(0, 40 if size < 100 else 1728, size)
     order, first, counts = _members_by_cell(cells)

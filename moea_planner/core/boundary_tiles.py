@@ -91,15 +91,16 @@ class TiledBoundary:
                                kind="stable")
             self.copies = shapely.multilinestrings(
                 rings[order].ravel(), indices=np.repeat(np.arange(len(order)), len(rings)))
-            self._build_pruned(rings, order, extent)
+            self._build_pruned(rings, order, np.column_stack([ix, iy]), extent)
 
-    def _build_pruned(self, rings: np.ndarray, order: np.ndarray, extent: np.ndarray) -> None:
+    def _build_pruned(self, rings: np.ndarray, order: np.ndarray, index: np.ndarray,
+                      extent: np.ndarray) -> None:
         """Fill ``table`` and ``half_lengths`` (module docstring); rings (R,), order (T², R)
-        each tile's ring indices nearest first, extent (2,) map units."""
+        each tile's ring indices nearest first, index (T², 2) each tile's (ix, iy), extent (2,)
+        map units."""
         T, C = self.tiles, len(HALF_LENGTH_CLASSES)
-        ix, iy = np.divmod(np.arange(T * T), T)
         size = extent / T
-        lo = self.origin + np.column_stack([ix, iy]) * size    # (T², 2) lower-left corners
+        lo = self.origin + index * size                        # (T², 2) lower-left corners
         half_diagonal = 0.5 * math.hypot(*size)
         # Whole copies as the fallback of every class (the last column).
         table = np.repeat(self.copies[:, None], C + 1, axis=1)

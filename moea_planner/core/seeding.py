@@ -209,6 +209,7 @@ def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -
     graph = csr_matrix((np.concatenate([weights, weights])[order], target[order],
                         np.searchsorted(key, np.arange(n + 1) * n)), shape=(n, n))
     checked = np.zeros(count, bool)
+    n_checked = 0                                        # checked.sum()
     scanned = 0                                          # graph entries Dijkstra has scanned
     while True:
         dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
@@ -221,10 +222,10 @@ def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -
         todo = edge[~checked[edge]]
         if len(todo) == 0:
             return route.tolist()
-        unchecked = np.flatnonzero(~checked)
-        if scanned >= _CHECK_COST_IN_SCANS * len(unchecked):
-            todo = unchecked         # more rounds would cost more than checking them all now
+        if scanned >= _CHECK_COST_IN_SCANS * (count - n_checked):
+            todo = np.flatnonzero(~checked)   # more rounds would cost more than checking all now
         checked[todo] = True
+        n_checked += len(todo)
         blocked = todo[~world.chords_free(nodes[i[todo]], nodes[j[todo]])]
         graph.data[slot[blocked]] = np.inf
         graph.data[slot[blocked + count]] = np.inf
