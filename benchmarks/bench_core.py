@@ -9,7 +9,15 @@ The achievable clearance is the largest c for which start and goal stay connecte
 space eroded by c (``free.buffer(-c)``, fine arcs), found by bisection to 1e-5 relative: an
 upper bound for every path's safety.
 
-    .venv/bin/python benchmarks/bench_core.py [--seeds 5] [--maps-dir ../shared/maps]
+The times come from ``--rounds`` rounds (default 3), each running every scenario with every
+seed, so that the same (scenario, seed) runs minutes apart: this shared VM has slow stretches
+of several seconds, which in a single round can land on one scenario's five runs and move its
+median by a third. The median, min and max are over all rounds' runs; each round's median is
+printed too, so one slow round stays visible. The quality columns come from the first round;
+every later round must reproduce its objectives exactly (the planner is deterministic per
+seed), or the script says which run differed and exits 1.
+
+    .venv/bin/python benchmarks/bench_core.py [--seeds 5] [--rounds 3] [--maps-dir ../shared/maps]
         [--safest-seed grid|widest] [--bottleneck-only]
 """
 from __future__ import annotations
@@ -68,7 +76,9 @@ def scenarios(maps_dir: Path):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--seeds", type=_positive, default=5)
+    parser.add_argument("--rounds", type=_positive, default=3,
+                        help="rounds over all scenarios and seeds (default: %(default)s)")
     parser.add_argument("--maps-dir", type=Path, default=None,
                         help="folder holding potholes.txt (default: $MOEA_PLANNER_SHARED_MAPS or "
                              "../shared/maps)")
@@ -81,39 +91,86 @@ def main(argv=None) -> int:
     print(f"# machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numpy {np.__version__}, shapely {shapely.__version__}")
     print(f"# config: population {config.population_size} x generations {config.generations}, "
-          f"safest_seed={config.safest_seed}, safety_bottleneck_only={config.safety_bottleneck_only}; seeds 0..{args.seeds - 1}")
-    print(f"# machine speed: reference loop {reference_loop_s():.3f} s before the runs")
+          f"safest_seed={config.safest_seed}, safety_bottleneck_only={config.safety_bottleneck_only}; "
+          f"seeds 0..{args.seeds - 1}, {args.rounds} round(s)")
+    loops = [reference_loop_s()]
+    runs = [_ScenarioRuns(sc) for sc in scenarios(args.maps_dir)]
+    for round_ in range(args.rounds):
+        for scenario in runs:
+            for seed in range(args.seeds):
+                if not scenario.run(config, seed, round_):
+                    print(f"error: {scenario.sc.name} seed {seed} gave other objectives in round "
+                          f"{round_ + 1} than in round 1: the planner is not deterministic",
+                          file=sys.stderr)
+                    return 1
+        loops.append(reference_loop_s())
+    print("# machine speed: reference loop " + " / ".join(f"{t:.3f}" for t in loops)
+          + " s before the first round and after each")
     header = (f"{'scenario':<16}{'median s':>9}{'min s':>8}{'max s':>8}{'gen/s':>7}{'seed ms':>9}"
-              f"{'set':>6}{'len/exact':>11}{'clear/achv':>11}{'HV':>8}")
+              f"{'set':>6}{'len/exact':>11}{'clear/achv':>11}{'HV':>8}  round medians s")
     print(header)
     print("-" * len(header))
-    for sc in scenarios(args.maps_dir):
-        exact = evaluate_path(sc.world, shortest_path(sc.world, sc.start, sc.goal))[0]
-        best_clear = achievable_clearance(sc.world, sc.start, sc.goal)
-        times, seeds, sizes, lens, clears, hvs = [], [], [], [], [], []
-        for seed in range(args.seeds):
-            t0 = time.perf_counter()
-            result = plan(sc.world, sc.start, sc.goal, config, rng=seed)
-            times.append(time.perf_counter() - t0)
-            seeds.append(result.seed_time_s)
-            sizes.append(len(result))
-            lens.append(result.objectives[:, 0].min() / exact)
-            clears.append(-result.objectives[:, 1].min() / best_clear)
-            if sc.ideal is not None:
-                hvs.append(hypervolume(result.objectives, sc.ideal, sc.nadir))
-        med = statistics.median(times)
-        hv = f"{statistics.median(hvs):>8.4f}" if hvs else f"{'-':>8}"
-        print(f"{sc.name:<16}{med:>9.3f}{min(times):>8.3f}{max(times):>8.3f}"
-              f"{100 / med:>7.0f}{1e3 * statistics.median(seeds):>9.1f}{statistics.median(sizes):>6.0f}"
-              f"{max(lens):>11.5f}{min(clears):>11.4f}{hv}")
+    for scenario in runs:
+        print(scenario.row())
     print("-" * len(header))
-    print(f"# machine speed: reference loop {reference_loop_s():.3f} s after the runs "
-          "(10^7 CPython integer additions, best of 3; lower is faster)")
+    print("# times: median / min / max over all rounds' runs; reference loop: 10^7 CPython integer "
+          "additions, best of 3 (lower is faster)")
     print("# len/exact: worst seed's best length over the exact shortest path (target <= 1.005)")
     print("# clear/achv: worst seed's best clearance over the achievable clearance (target >= 0.95)")
     print("# HV: median hypervolume, paper Table 4 reference points (as docs/benchmarks.md); "
           "- where the paper gives none")
     return 0
+
+
+def _positive(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+class _ScenarioRuns:
+    """One scenario's references (exact shortest length, achievable clearance) and its runs:
+    wall times per round, and the first round's results per seed."""
+
+    def __init__(self, sc):
+        self.sc = sc
+        self.exact = evaluate_path(sc.world, shortest_path(sc.world, sc.start, sc.goal))[0]
+        self.best_clear = achievable_clearance(sc.world, sc.start, sc.goal)
+        self.times: list[list[float]] = []     # [round][seed] seconds
+        self.first: list = []                  # round 1's PlanResult per seed
+
+    def run(self, config: PlannerConfig, seed: int, round_: int) -> bool:
+        """Time one plan; False when a later round's objectives differ from round 1's."""
+        if len(self.times) == round_:
+            self.times.append([])
+        t0 = time.perf_counter()
+        result = plan(self.sc.world, self.sc.start, self.sc.goal, config, rng=seed)
+        self.times[round_].append(time.perf_counter() - t0)
+        if round_ == 0:
+            self.first.append(result)
+            return True
+        return np.array_equal(result.objectives, self.first[seed].objectives)
+
+    def row(self) -> str:
+        """The scenario's line of the table."""
+        times = [t for round_times in self.times for t in round_times]
+        med = statistics.median(times)
+        first = self.first
+        lens = max(r.objectives[:, 0].min() / self.exact for r in first)
+        clears = min(-r.objectives[:, 1].min() / self.best_clear for r in first)
+        hvs = ([hypervolume(r.objectives, self.sc.ideal, self.sc.nadir) for r in first]
+               if self.sc.ideal is not None else [])
+        hv = f"{statistics.median(hvs):>8.4f}" if hvs else f"{'-':>8}"
+        rounds = " ".join(f"{statistics.median(t):.3f}" for t in self.times)
+        return (f"{self.sc.name:<16}{med:>9.3f}{min(times):>8.3f}{max(times):>8.3f}"
+                f"{first[0].generations / med:>7.0f}{1e3 * statistics.median(r.seed_time_s for r in first):>9.1f}"
+                f"{statistics.median(len(r) for r in first):>6.0f}"
+                f"{lens:>11.5f}{clears:>11.4f}{hv}  {rounds}")
 
 
 if __name__ == "__main__":

@@ -269,3 +269,31 @@ def test_quick_mode_outputs_are_well_formed(tmp_path):
     (tmp_path / "benchmarks.md").unlink()
     assert main(["--render-only", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "benchmarks.md").read_text() == md
+
+
+# --------------------------------------------------------------------------- bench_core
+def test_bench_core_rounds_rerun_each_seed_and_catch_a_changed_result():
+    from benchmarks.bench_core import _ScenarioRuns
+    from benchmarks.scenarios import load_scenario
+    from moea_planner.core import PlannerConfig
+
+    runs = _ScenarioRuns(load_scenario("narrow_passage"))
+    config = PlannerConfig(population_size=6, generations=2, repository_size=10)
+    for round_ in range(2):
+        for seed in range(2):
+            assert runs.run(config, seed, round_)
+    assert [len(t) for t in runs.times] == [2, 2]
+    cells = runs.row().split()
+    assert cells[0] == "narrow_passage" and len(cells) == 10 + 2     # 2 round medians
+    runs.first[1].objectives[0, 0] += 1.0                           # as if seed 1 had changed
+    assert runs.run(config, 0, 2) and not runs.run(config, 1, 2)
+
+
+@pytest.mark.parametrize("argv", [["--rounds", "0"], ["--seeds", "-1"], ["--seeds", "x"]])
+def test_bench_core_rejects_non_positive_counts(argv, capsys):
+    from benchmarks.bench_core import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert "expected an integer >= 1" in capsys.readouterr().err
