@@ -104,6 +104,7 @@ def main(argv=None) -> int:
                           file=sys.stderr)
                     return 1
         loops.append(reference_loop_s())
+        print(f"# round {round_ + 1} of {args.rounds} done", file=sys.stderr, flush=True)
     print("# machine speed: reference loop " + " / ".join(f"{t:.3f}" for t in loops)
           + " s before the first round and after each")
     header = (f"{'scenario':<16}{'median s':>9}{'min s':>8}{'max s':>8}{'gen/s':>7}{'seed ms':>9}"

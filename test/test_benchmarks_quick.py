@@ -16,10 +16,12 @@ from PIL import Image
 from benchmarks.baselines.common import WaypointProblem
 from benchmarks.baselines.mopso import MopsoConfig, mopso
 from benchmarks.baselines.nsga2 import nsga2
+from benchmarks.bench_core import _ScenarioRuns
+from benchmarks.bench_core import main as bench_core_main
 from benchmarks.metrics import (crowding_distance, hypervolume, median_iqr, nondominated_mask,
                                 normalise, paper_reference_points, set_coverage)
-from benchmarks.scenarios import default_maps_dir, random_obstacle_world
-from moea_planner.core import World, evaluate_path
+from benchmarks.scenarios import default_maps_dir, load_scenario, random_obstacle_world
+from moea_planner.core import PlannerConfig, World, evaluate_path
 
 
 # --------------------------------------------------------------------------- metrics
@@ -273,10 +275,6 @@ def test_quick_mode_outputs_are_well_formed(tmp_path):
 
 # --------------------------------------------------------------------------- bench_core
 def test_bench_core_rounds_rerun_each_seed_and_catch_a_changed_result():
-    from benchmarks.bench_core import _ScenarioRuns
-    from benchmarks.scenarios import load_scenario
-    from moea_planner.core import PlannerConfig
-
     runs = _ScenarioRuns(load_scenario("narrow_passage"))
     config = PlannerConfig(population_size=6, generations=2, repository_size=10)
     for round_ in range(2):
@@ -291,9 +289,7 @@ def test_bench_core_rounds_rerun_each_seed_and_catch_a_changed_result():
 
 @pytest.mark.parametrize("argv", [["--rounds", "0"], ["--seeds", "-1"], ["--seeds", "x"]])
 def test_bench_core_rejects_non_positive_counts(argv, capsys):
-    from benchmarks.bench_core import main
-
     with pytest.raises(SystemExit) as exc:
-        main(argv)
+        bench_core_main(argv)
     assert exc.value.code == 2
     assert "expected an integer >= 1" in capsys.readouterr().err
