@@ -38,6 +38,9 @@ from .core.world import World
 DATA_DIR = Path(__file__).resolve().parent / "data"
 #: Names of the bundled maps, for :func:`bundled_map`.
 BUNDLED_MAPS = ("scenario_e", "narrow_passage", "office")
+#: Largest map file read (bytes), far above any polygon map's text: a bigger file is most
+#: likely not a map, and reading it whole would only fill the memory.
+MAX_MAP_FILE_BYTES = 256 * 2**20
 
 _POLYGON_KEYS = ("name", "description", "bounds", "border", "obstacles", "start", "goal",
                  "robot_radius")
@@ -101,8 +104,14 @@ def load_map(path: str | Path, *, robot_radius: float | None = None,
         raise InvalidMapError(f"map file not found: {file}")
     if file.is_dir():
         raise InvalidMapError(f"map path is a directory, not a file: {file}")
+    if not file.is_file():     # a device, FIFO or socket: reading it could block or never end
+        raise InvalidMapError(f"map path is not a regular file: {file}")
     file = file.resolve()
     try:
+        size = file.stat().st_size
+        if size > MAX_MAP_FILE_BYTES:
+            raise InvalidMapError(f"{file}: map file too large ({size:,} bytes; at most "
+                                  f"{MAX_MAP_FILE_BYTES:,})")
         raw = file.read_bytes()
     except OSError as exc:
         raise InvalidMapError(f"{file}: cannot read map file: {exc.strerror or exc}") from exc
@@ -312,9 +321,13 @@ def _load_ctu(text: str, file: Path, robot_radius: float | None) -> MapSpec:
             values = [float(v) for v in line.replace(",", " ").replace(";", " ").split()]
         except ValueError:
             raise InvalidMapError(f"line {number}: expected numbers, got {line!r}") from None
-        if not all(math.isfinite(v) for v in values):
-            raise InvalidMapError(f"line {number}: non-finite coordinate in {line!r}")
         kind = blocks[-1][0]
+        if not all(math.isfinite(v) for v in values):
+            owner = (f"obstacle {sum(b[0] == 'OBSTACLE' for b in blocks) - 1}"
+                     if kind == "OBSTACLE" else f"the [{kind}] block")
+            raise InvalidMapError(f"line {number}: non-finite coordinate "
+                                  f"{next(v for v in values if not math.isfinite(v))!r} of {owner} "
+                                  f"in {line!r}")
         expected = 1 if kind == "SCALE" else 2
         if len(values) != expected:
             raise InvalidMapError(f"line {number}: a [{kind}] line holds {expected} number(s), got {line!r}")

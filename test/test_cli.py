@@ -242,6 +242,8 @@ def assert_one_error_line(err, pattern):
                             r"must be an integer >= 1"),
     (["--generations", "-1"], r"argument --generations: invalid config generations=-1"),
     (["--population", "2.5"], r"argument --population: not an integer: '2.5'"),
+    (["--population", "99999999999999999999"], r"argument --population: invalid config "
+                                               r"population_size=99999999999999999999: must be at most 100,000"),
     (["--robot-radius", "-1"], r"argument --robot-radius: must be >= 0, got '-1'"),
     (["--robot-radius", "nan"], r"argument --robot-radius: not a finite number: 'nan'"),
     (["--max-time", "-0.5"], r"argument --max-time: must be >= 0, got '-0.5'"),

@@ -11,6 +11,7 @@ from PIL import Image
 
 from moea_planner.core.errors import InvalidMapError
 from moea_planner.core.world import MapWarning
+from moea_planner import maps as maps_module
 from moea_planner.maps import BUNDLED_MAPS, MapSpec, bundled_map, load_map, occupancy_from_pixels
 
 REPO = Path(__file__).resolve().parents[1]
@@ -117,6 +118,15 @@ def test_degenerate_obstacle_warns(tmp_path):
     with pytest.warns(MapWarning, match="obstacle 0 skipped"):
         spec = load_map(path)
     assert spec.world.obstacles == ()
+
+
+def test_empty_obstacle_warns_in_yaml_and_ctu(tmp_path):
+    path = write(tmp_path / "e.yaml", "bounds: [0, 0, 10, 10]\nobstacles: [[]]\n")
+    with pytest.warns(MapWarning, match="obstacle 0 skipped: fewer than 3 distinct"):
+        assert load_map(path).world.obstacles == ()
+    path = write(tmp_path / "e.txt", "[BORDER]\n0 0\n9 0\n9 9\n[OBSTACLE]\n[OBSTACLE]\n1 1\n2 1\n2 2\n")
+    with pytest.warns(MapWarning, match="obstacle 0 skipped: fewer than 3 distinct"):
+        assert len(load_map(path).world.obstacles) == 1
 
 
 def test_ctu_text_map(tmp_path):
@@ -244,6 +254,18 @@ def test_missing_file_directory_and_image_given(tmp_path):
         load_map(tmp_path / "bin.yaml")
 
 
+def test_device_and_oversized_files_are_not_read(tmp_path, monkeypatch):
+    with pytest.raises(InvalidMapError, match="not a regular file: /dev/zero"):
+        load_map("/dev/zero")                 # would be read for ever
+    os.mkfifo(tmp_path / "pipe.yaml")
+    with pytest.raises(InvalidMapError, match="not a regular file"):
+        load_map(tmp_path / "pipe.yaml")      # would block with no writer
+    path = write(tmp_path / "big.yaml", "bounds: [0, 0, 10, 10]\n" + "# padding\n" * 20)
+    monkeypatch.setattr(maps_module, "MAX_MAP_FILE_BYTES", 100)
+    with pytest.raises(InvalidMapError, match=r"map file too large \(223 bytes; at most 100\)"):
+        load_map(path)
+
+
 @pytest.mark.parametrize("text, match", [
     ("", "the map file is empty"),
     ("# only a comment\n", "the map file is empty"),
@@ -289,7 +311,9 @@ def test_bad_polygon_and_yaml_files(tmp_path, text, match):
     ("[BORDER]\n0 0\n1 0\n1 1\n[WALL]\n", r"line 5: unknown block \[WALL\]"),
     ("[BORDER]\n0 0\n1 zero\n", "line 3: expected numbers, got '1 zero'"),
     ("[BORDER]\n0 0\n1 0 2\n", r"line 3: a \[BORDER\] line holds 2 number"),
-    ("[BORDER]\n0 0\nnan 0\n1 1\n", "line 3: non-finite coordinate"),
+    ("[BORDER]\n0 0\nnan 0\n1 1\n", r"line 3: non-finite coordinate nan of the \[BORDER\] block"),
+    ("[BORDER]\n0 0\n9 0\n9 9\n[OBSTACLE]\n1 1\n2 1\n2 2\n[OBSTACLE]\n3 3\n4 -inf\n",
+     "line 11: non-finite coordinate -inf of obstacle 1 in '4 -inf'"),
     ("[SCALE]\n1 2\n[BORDER]\n0 0\n1 0\n1 1\n", r"line 2: a \[SCALE\] line holds 1 number"),
     ("[OBSTACLE]\n0 0\n1 0\n1 1\n", r"no \[BORDER\] block"),
     ("[BORDER]\n0 0\n1 0\n1 1\n[BORDER]\n0 0\n2 0\n2 2\n", r"2 \[BORDER\] blocks \(lines 1, 5\)"),

@@ -73,6 +73,15 @@ def test_no_valid_path_is_found_by_seeding_not_after_a_full_run():
     assert calls == []
 
 
+def test_plans_through_the_point_where_two_obstacles_meet():
+    world = World.from_coordinates([[[4, 0], [6, 0], [5, 5]], [[5, 5], [4, 10], [6, 10]]],
+                                   bounds=[0, 0, 10, 10])
+    result = plan(world, (1, 2), (9, 2), SMALL, rng=0)
+    shortest = result.paths[int(np.argmin(result.objectives[:, 0]))]
+    np.testing.assert_allclose(shortest, [[1, 2], [5, 5], [9, 2]])
+    assert all(world.path_free(p) for p in result.paths)
+
+
 def test_errors_propagate_typed():
     with pytest.raises(StartOccupiedError):
         plan(square_world(), (5, 5), (9, 9))
@@ -119,7 +128,8 @@ def test_time_budget_stops_early():
     ("p_safety", 1.5), ("p_mutation", -0.1), ("p_shortest", float("nan")),
     ("velocity_fraction", 0.0), ("max_planning_time", -1.0), ("safety_grid", 0),
     ("random_rotation_points", (3, 1)), ("seed_safest_path", "yes"), ("safest_seed", "fast"),
-    ("safety_bottleneck_only", 1),
+    ("safety_bottleneck_only", 1), ("population_size", 100_001), ("repository_size", 10**20),
+    ("safety_grid", 4_001), ("grid_divisions", 10**6), ("random_rotation_points", (1, 10**9)),
 ])
 def test_config_validation_names_field_and_value(field, value):
     with pytest.raises(ConfigError) as info:

@@ -176,3 +176,45 @@ def test_chords_free_equals_segments_free_on_random_chords(core_vertex_limit, mo
     expected = world.segments_free(a, b)
     assert 0 < expected.sum() < len(a)
     assert np.array_equal(world.chords_free(a, b), expected)
+
+
+# Two triangles meeting at their apexes (5, 5): the free space's two halves touch there.
+_BOWTIE_GAP = [[[4, 0], [6, 0], [5, 5]], [[5, 5], [4, 10], [6, 10]]]
+
+
+def test_obstacles_meeting_at_a_vertex_leave_a_passable_point():
+    world = World.from_coordinates(_BOWTIE_GAP, bounds=[0, 0, 10, 10])
+    assert len(world.components) == 2 and world.regions[0] == world.regions[1]
+    np.testing.assert_array_equal(world.pinches, [[5, 5]])
+    world.check_endpoints((1, 2), (9, 2))                     # no NoValidPathError
+    assert world.path_free(np.array([[1, 2], [5, 5], [9, 2]], float))
+    assert independent_path_free(world, np.array([[1, 2], [5, 5], [9, 2]], float))
+
+
+def test_obstacles_sharing_an_edge_still_block():
+    halves = [[[4, 0], [5, 0], [5, 10], [4, 10]], [[5, 0], [6, 0], [6, 10], [5, 10]]]
+    world = World.from_coordinates(halves, bounds=[0, 0, 10, 10])
+    assert len(world.pinches) == 0
+    with pytest.raises(NoValidPathError, match="different connected regions"):
+        world.check_endpoints((1, 5), (9, 5))
+
+
+def test_empty_obstacle_and_degenerate_hole_are_skipped_with_a_warning():
+    with pytest.warns(MapWarning, match="obstacle 0 skipped: fewer than 3 distinct"):
+        world = World.from_coordinates([[], [[1, 1], [2, 1], [2, 2]]], bounds=[0, 0, 10, 10])
+    assert len(world.obstacles) == 1
+    ring = {"exterior": [[2, 2], [8, 2], [8, 8], [2, 8]], "holes": [[[4, 4], [6, 4], [6, 4]]]}
+    with pytest.warns(MapWarning, match="obstacle 0 hole 0 skipped: fewer than 3 distinct"):
+        world = World.from_coordinates([ring], bounds=[0, 0, 10, 10])
+    assert not world.is_free([[5, 5]])[0]
+
+
+def test_outside_messages_name_the_radius_and_keep_the_digits():
+    world = World.from_coordinates([], bounds=[0, 0, 10, 10], robot_radius=0.5)
+    with pytest.raises(StartOutsideError, match=r"start \(0\.2, 5\) .*within robot_radius 0\.5 "
+                                                 r"of the workspace border"):
+        world.check_endpoints((0.2, 5), (9, 9))
+    with pytest.raises(GoalOutsideError) as info:
+        square_world().check_endpoints((1, 1), (10.0000001, 5))
+    assert "goal (10.0000001, 5) is outside" in str(info.value)
+    assert "robot_radius" not in str(info.value)

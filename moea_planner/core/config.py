@@ -18,6 +18,13 @@ OPERATOR_NAMES = ("safety", "shortest", "mutation", "smoothness", "shortness", "
 SAFEST_SEEDS = ("grid", "widest")
 
 
+#: Upper limits of the size fields, far above any useful value; beyond them the arrays a run
+#: allocates (padded path batches, the safety grid's (cells + 2)² cache of 32 bytes per cell)
+#: would take gigabytes and fail deep inside NumPy instead of with a clear message.
+SIZE_LIMITS = {"population_size": 100_000, "repository_size": 100_000, "grid_divisions": 10_000,
+               "safety_grid": 4_000, "random_rotation_points": 1_000}
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """All settings of one planning run (paper §4.8 defaults).
@@ -83,12 +90,15 @@ class PlannerConfig:
         return dataclasses.replace(self, **changes).validate()
 
     def validate(self) -> "PlannerConfig":
-        """Check every field; raise ``ConfigError`` naming the first bad field and value."""
+        """Check every field (sizes also against :data:`SIZE_LIMITS`); raise ``ConfigError``
+        naming the first bad field and value."""
         for name in ("population_size", "generations", "repository_size", "grid_divisions",
                      "safety_grid", "max_shrink_steps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(name, value, "must be an integer >= 1")
+            if value > SIZE_LIMITS.get(name, value):
+                raise ConfigError(name, value, f"must be at most {SIZE_LIMITS[name]:,}")
         for name in OPERATOR_NAMES:
             field = "p_" + name
             value = getattr(self, field)
@@ -104,6 +114,9 @@ class PlannerConfig:
                 or not all(isinstance(v, int) and not isinstance(v, bool) for v in rp)
                 or rp[0] < 0 or rp[1] < rp[0]):
             raise ConfigError("random_rotation_points", rp, "must be a pair (min, max) with 0 <= min <= max")
+        if rp[1] > SIZE_LIMITS["random_rotation_points"]:
+            raise ConfigError("random_rotation_points", rp,
+                              f"max must be at most {SIZE_LIMITS['random_rotation_points']:,}")
         for name in ("seed_safest_path", "seed_shortest_path", "safety_bottleneck_only"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(name, getattr(self, name), "must be a bool")

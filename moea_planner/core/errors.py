@@ -25,6 +25,12 @@ class ConfigError(PlannerError, ValueError):
         super().__init__(f"invalid config {field}={value!r}: {reason}")
 
 
+def format_point(point) -> str:
+    """``(x, y)`` with up to 15 significant digits: enough that a point just outside a bound
+    (10.0000001 against 10) does not print as the bound itself, as ``:g`` would."""
+    return f"({float(point[0]):.15g}, {float(point[1]):.15g})"
+
+
 class EndpointError(PlannerError, ValueError):
     """Start or goal is unusable; ``which`` is ``"start"`` or ``"goal"``, ``point`` its (x, y)."""
 
@@ -33,7 +39,7 @@ class EndpointError(PlannerError, ValueError):
     def __init__(self, which: str, point, detail: str = ""):
         self.which = which
         self.point = tuple(float(v) for v in point)
-        msg = f"{which} ({self.point[0]:g}, {self.point[1]:g}) is {self.kind}"
+        msg = f"{which} {format_point(self.point)} is {self.kind}"
         super().__init__(msg + (f": {detail}" if detail else ""))
 
 

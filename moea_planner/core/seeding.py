@@ -25,7 +25,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from shapely.geometry.polygon import orient
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
-from .errors import NoValidPathError
+from .errors import NoValidPathError, format_point
 from .world import World
 
 
@@ -55,6 +55,9 @@ def _reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Returns (vertices (V, 2), previous (V, 2), next (V, 2)) with every ring oriented so that
     free space lies on its left; a vertex qualifies when the boundary turns right there.
+    The points where two free-space polygons touch (:attr:`World.pinches`) come last, with
+    themselves as both neighbours: every edge then passes :func:`_tangent` there, since a
+    path may bend through such a point whichever way it crosses.
     """
     verts, prevs, nexts = [], [], []
     for component in world.components:
@@ -68,8 +71,7 @@ def _reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
             sel = cross < 0
             verts.append(c[sel]), prevs.append(prev[sel]), nexts.append(nxt[sel])
-    if not verts:
-        return (np.empty((0, 2)),) * 3
+    verts.append(world.pinches), prevs.append(world.pinches), nexts.append(world.pinches)
     return np.concatenate(verts), np.concatenate(prevs), np.concatenate(nexts)
 
 
@@ -188,7 +190,7 @@ def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
         route = _walk_back(pred, 1) if np.isfinite(dist[1]) else None
     if route is None:
         raise NoValidPathError(
-            f"no valid path from start ({start[0]:g}, {start[1]:g}) to goal ({goal[0]:g}, {goal[1]:g})")
+            f"no valid path from start {format_point(start)} to goal {format_point(goal)}")
     return nodes[route]
 
 

@@ -4,7 +4,9 @@ The robot is a point; a positive ``robot_radius`` inflates every obstacle and sh
 (Minkowski sum with a disc, approximated by Shapely's buffer with 4 segments per quarter
 circle whose arcs circumscribe the disc, so the approximation is conservative: at most 2 % of
 the radius too wide, never too narrow). The free space ``F`` is ``border − ∪ obstacles`` as one (Multi)Polygon, so overlapping
-obstacles merge and a gap of zero width between two obstacles is not passable.
+obstacles merge and a gap of zero width between two obstacles (a shared edge) is not passable.
+Where obstacles meet at single points only, ``F``'s polygons touch there and a path may pass
+through such a point: it touches both obstacles without entering either.
 
 A path is feasible iff every segment is *covered* by ``F``: it may touch an obstacle (pass
 through a vertex, run along an edge) but never enter an obstacle's interior nor leave the
@@ -23,6 +25,8 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from shapely.geometry import MultiPolygon, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
@@ -35,6 +39,7 @@ from .errors import (
     NoValidPathError,
     StartOccupiedError,
     StartOutsideError,
+    format_point,
 )
 
 #: Segments per quarter circle used for the robot-radius Minkowski sum. The buffer distance is
@@ -68,6 +73,11 @@ class World:
         border: the workspace border after shrinking by ``robot_radius``.
         obstacles: tuple of obstacle Polygons after inflation (as given, repaired, not merged).
         free: ``border − ∪ obstacles``, a prepared Polygon or MultiPolygon.
+        components: the polygons of ``free``, prepared.
+        regions: (len(components),) int, the connected region of each component: components
+            that touch at a point (two obstacles meeting at a vertex) share one.
+        pinches: (P, 2) the points where the free space touches itself (two components, or
+            two rings of one), map units: a path may pass there.
         bounds: ``(xmin, ymin, xmax, ymax)`` of the border as given (before shrinking).
         robot_radius: the inflation radius used.
     """
@@ -106,6 +116,7 @@ class World:
         shapely.prepare(self.boundary)
         for component in self.components:
             shapely.prepare(component)
+        self.regions, self.pinches = _touching_regions(self.components)
         self._cache: dict = {}
         self._core = None                # see _obstacle_core
 
@@ -247,7 +258,7 @@ class World:
         Raises (in this order of checks): ``EndpointInvalidError`` (NaN/inf/shape),
         ``StartOutsideError``/``GoalOutsideError`` (outside the border, after robot-radius
         shrink), ``StartOccupiedError``/``GoalOccupiedError`` (inside an inflated obstacle),
-        ``NoValidPathError`` (start and goal lie in different free-space components).
+        ``NoValidPathError`` (start and goal lie in different connected regions, :attr:`regions`).
         """
         points = []
         for which, value, outside, occupied in (("start", start, StartOutsideError, StartOccupiedError),
@@ -258,15 +269,20 @@ class World:
                 raise EndpointInvalidError(which, (shown + (math.nan, math.nan))[:2],
                                            f"got {value!r}")
             if not shapely.intersects_xy(self.border, p[0], p[1]):
-                raise outside(p, f"workspace bounds {self.bounds}")
+                near_border = (self.robot_radius > 0
+                               and shapely.intersects_xy(self.original_border, p[0], p[1]))
+                raise outside(p, f"within robot_radius {self.robot_radius:.15g} of the workspace "
+                                 f"border (bounds {self.bounds})" if near_border
+                              else f"workspace bounds {self.bounds}")
             if not shapely.intersects_xy(self.free, p[0], p[1]):
                 raise occupied(p, f"clearance radius {self.robot_radius:g}" if self.robot_radius else "")
             points.append(p)
         s, g = points
-        if not any(shapely.intersects_xy(c, s[0], s[1]) and shapely.intersects_xy(c, g[0], g[1])
-                   for c in self.components):
+        components = np.array(self.components, dtype=object)
+        if not np.intersect1d(self.regions[shapely.intersects_xy(components, s[0], s[1])],
+                              self.regions[shapely.intersects_xy(components, g[0], g[1])]).size:
             raise NoValidPathError(
-                f"no valid path: start ({s[0]:g}, {s[1]:g}) and goal ({g[0]:g}, {g[1]:g}) lie in "
+                f"no valid path: start {format_point(s)} and goal {format_point(g)} lie in "
                 "different connected regions of the free space")
         return s, g
 
@@ -276,6 +292,32 @@ class World:
         if len(points) < 2:
             return bool(self.is_free(points).all())
         return bool(self.segments_free(points[:-1], points[1:]).all())
+
+
+def _touching_regions(components: Sequence[Polygon]) -> tuple[np.ndarray, np.ndarray]:
+    """Where the free space touches itself, and which of its polygons that connects.
+
+    The free space comes out of GEOS's overlay noded: where two of its polygons touch, or one
+    polygon's rings touch each other, the point is a vertex of both rings. So the touching
+    points are the ring vertices that occur more than once (closing vertices aside), found by
+    one sort, instead of intersecting polygons (0.5–1.1 s on a 4000² occupancy grid's).
+    Returns the connected region of each polygon (C,) int (polygons sharing a vertex are
+    connected) and the touching points (P, 2), map units.
+    """
+    rings, owner = shapely.get_rings(np.array(components, dtype=object), return_index=True)
+    coords, ring = shapely.get_coordinates(rings, return_index=True)
+    opening = np.ones(len(ring), bool)
+    opening[1:] = ring[1:] != ring[:-1]
+    closing = np.roll(opening, -1)                        # each ring repeats its first vertex
+    coords, owner = coords[~closing], owner[ring[~closing]]
+    order = np.lexsort((coords[:, 1], coords[:, 0]))
+    coords, owner = coords[order], owner[order]
+    same = (coords[1:] == coords[:-1]).all(axis=1)        # (V - 1,) equal to the next vertex
+    first = np.flatnonzero(same)
+    graph = coo_matrix((np.ones(len(first)), (owner[first], owner[first + 1])),
+                       shape=(len(components),) * 2)
+    pinches = np.unique(coords[first], axis=0) if len(first) else np.empty((0, 2))
+    return connected_components(graph, directed=False)[1], pinches
 
 
 def _union(polygons) -> BaseGeometry:
@@ -314,6 +356,8 @@ def _finite_array(values, what: str) -> np.ndarray:
 
 def _ring(coords, what: str) -> np.ndarray:
     arr = _finite_array(coords, what)
+    if arr.size == 0:               # no vertices: degenerate, for the caller to skip or reject
+        return np.empty((0, 2))
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidMapError(f"{what} must be a list of [x, y] vertices, got shape {arr.shape}")
     return arr
@@ -334,6 +378,10 @@ def _polygon_from_spec(spec, what: str) -> Polygon | None:
         if len(np.unique(exterior, axis=0)) < 3:
             warnings.warn(f"{what} skipped: fewer than 3 distinct vertices", MapWarning, stacklevel=3)
             return None
+        for k, hole in enumerate(holes):
+            if len(np.unique(hole, axis=0)) < 3:
+                warnings.warn(f"{what} hole {k} skipped: fewer than 3 distinct vertices",
+                              MapWarning, stacklevel=3)
         poly = Polygon(exterior, [h for h in holes if len(np.unique(h, axis=0)) >= 3])
     if not poly.is_valid:
         reason = shapely.is_valid_reason(poly)

@@ -23,7 +23,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..core import OBJECTIVE_NAMES, ConfigError, PlannerConfig
-from ..core.config import SAFEST_SEEDS
+from ..core.config import SAFEST_SEEDS, SIZE_LIMITS
 
 _INT_MAX = 2**31 - 1
 
@@ -65,13 +65,13 @@ def _probability(op: str, default: float, what: str) -> ParamSpec:
 #: Every parameter of the node; defaults = the paper's (Xue & Sun 2018, §4.8).
 PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("population_size", 80, "NP: individuals in the population",
-              field="population_size", range=(1, _INT_MAX)),
+              field="population_size", range=(1, SIZE_LIMITS["population_size"])),
     ParamSpec("generations", 100, "maximum number of generations",
               field="generations", range=(1, _INT_MAX)),
     ParamSpec("repository_size", 300, "capacity of the non-dominated repository REP",
-              field="repository_size", range=(1, _INT_MAX)),
+              field="repository_size", range=(1, SIZE_LIMITS["repository_size"])),
     ParamSpec("grid_divisions", 12, "divisions per objective of REP's adaptive grid",
-              field="grid_divisions", range=(1, _INT_MAX)),
+              field="grid_divisions", range=(1, SIZE_LIMITS["grid_divisions"])),
     _probability("safety", 0.5, "safety"),
     _probability("shortest", 0.1, "shortest-path"),
     _probability("mutation", 0.5, "mutation"),
@@ -82,10 +82,11 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               "position-update velocity bound as a fraction of the workspace extent per axis",
               field="velocity_fraction", range=(0.0, 1.0), constraints="0 < value <= 1"),
     ParamSpec("safety_grid", 400, "cells per axis of the safety operator's grid",
-              field="safety_grid", range=(1, _INT_MAX)),
+              field="safety_grid", range=(1, SIZE_LIMITS["safety_grid"])),
     ParamSpec("random_rotation_points", [1, 3],
               "[min, max] rotation points of a random initial path",
-              field="random_rotation_points", constraints="0 <= min <= max"),
+              field="random_rotation_points",
+              constraints=f"0 <= min <= max <= {SIZE_LIMITS['random_rotation_points']}"),
     ParamSpec("max_shrink_steps", 20,
               "eq. (8) shrink steps before position update keeps the old point",
               field="max_shrink_steps", range=(1, _INT_MAX)),
