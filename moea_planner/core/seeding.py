@@ -55,9 +55,10 @@ def _reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Returns (vertices (V, 2), previous (V, 2), next (V, 2)) with every ring oriented so that
     free space lies on its left; a vertex qualifies when the boundary turns right there.
-    The points where two free-space polygons touch (:attr:`World.pinches`) come last, with
-    themselves as both neighbours: every edge then passes :func:`_tangent` there, since a
-    path may bend through such a point whichever way it crosses.
+    The points where the free space touches itself (:attr:`World.pinches`: two of its
+    polygons, or two rings of one, meeting at a point) come last, with themselves as both
+    neighbours: every edge then passes :func:`_tangent` there, since a path may bend through
+    such a point whichever way it crosses.
     """
     verts, prevs, nexts = [], [], []
     for component in world.components:
