@@ -7,7 +7,7 @@ import pytest
 
 from moea_planner.core import (EndpointInvalidError, GoalOccupiedError, GoalOutsideError,
                                InvalidMapError, MapWarning, NoValidPathError, StartOccupiedError,
-                               StartOutsideError, World)
+                               StartOutsideError, World, shortest_path)
 from moea_planner.core import world as world_module
 
 from core_worlds import independent_path_free, square_world, u_world
@@ -218,3 +218,10 @@ def test_outside_messages_name_the_radius_and_keep_the_digits():
         square_world().check_endpoints((1, 1), (10.0000001, 5))
     assert "goal (10.0000001, 5) is outside" in str(info.value)
     assert "robot_radius" not in str(info.value)
+
+
+def test_an_obstacle_touching_the_border_at_a_point_is_a_pinch_of_one_region():
+    world = World.from_coordinates([[[5, 10], [3, 5], [7, 5]]], bounds=[0, 0, 10, 10])
+    assert len(world.components) == 1
+    np.testing.assert_array_equal(world.pinches, [[5, 10]])
+    np.testing.assert_allclose(shortest_path(world, (3, 9), (7, 9)), [[3, 9], [5, 10], [7, 9]])
