@@ -306,10 +306,9 @@ def _touching_regions(components: Sequence[Polygon]) -> tuple[np.ndarray, np.nda
     """
     rings, owner = shapely.get_rings(np.array(components, dtype=object), return_index=True)
     coords, ring = shapely.get_coordinates(rings, return_index=True)
-    opening = np.ones(len(ring), bool)
-    opening[1:] = ring[1:] != ring[:-1]
-    closing = np.roll(opening, -1)                        # each ring repeats its first vertex
-    coords, owner = coords[~closing], owner[ring[~closing]]
+    keep = np.ones(len(ring), bool)
+    keep[np.cumsum(shapely.get_num_coordinates(rings)) - 1] = False   # each ring's closing copy
+    coords, owner = coords[keep], owner[ring[keep]]
     order = np.lexsort((coords[:, 1], coords[:, 0]))
     coords, owner = coords[order], owner[order]
     same = (coords[1:] == coords[:-1]).all(axis=1)        # (V - 1,) equal to the next vertex
