@@ -22,14 +22,14 @@ setup(
         "numpy>=1.24",
         "scipy>=1.10",
         "shapely>=2.0",
-        "moocore>=0.1.4",
         "matplotlib>=3.6",
         "pyyaml>=6",
         "pillow>=9",
     ],
     extras_require={
         "test": ["pytest>=7", "hypothesis>=6"],
-        "bench": ["pymoo>=0.6.1"],
+        # moocore: hypervolume and the reference non-dominated filter of the benchmarks.
+        "bench": ["pymoo>=0.6.1", "moocore>=0.1.4"],
     },
     python_requires=">=3.10",
     zip_safe=True,

@@ -26,9 +26,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.scenarios import SCENARIO_NAMES, load_scenario  # noqa: E402
 from moea_planner.core import PlannerConfig, algorithm, batch, operators, plan, repository, world  # noqa: E402
 
-#: (owner, attribute, label) of every timed function; ``_apply`` is labelled per operator.
+#: (owner, attribute, label) of every timed function; an operator's ``refine`` (label None) is
+#: labelled with the operator's name.
 _TIMED = [
-    (algorithm, "_apply", None),
+    *((cls, "refine", None) for cls in (operators.SafetyOperator, operators.ShortestOperator,
+                                        operators.MutationOperator, operators.SmoothnessOperator,
+                                        operators.ShortnessOperator,
+                                        operators.PositionUpdateOperator)),
     (algorithm, "evaluate", "evaluation"),
     (algorithm, "settle_safety", "settling"),
     (repository.Repository, "update", "repository update"),
@@ -52,7 +56,7 @@ def _timers(totals: dict):
     saved = [(owner, name, getattr(owner, name)) for owner, name, _ in _TIMED]
     for (owner, name, label), (_, _, original) in zip(_TIMED, saved):
         def timed(*args, _original=original, _label=label, **kwargs):
-            key = _label or args[0]                      # _apply(name, ...): the operator
+            key = _label or args[0].name                 # operator.refine(...): its name
             t0 = time.perf_counter()
             try:
                 return _original(*args, **kwargs)

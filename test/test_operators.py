@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from moea_planner.core import PlannerConfig, World, plan
+from moea_planner.core import OPERATOR_NAMES, PlannerConfig, World, plan
 from moea_planner.core import operators
 from moea_planner.core.batch import PathBatch, evaluate, settle_safety, splice
 
@@ -25,25 +25,47 @@ def _endpoints_fixed(parents, children):
                           parents.points[rows, parents.counts - 1])
 
 
-OPERATOR_CALLS = {
-    "safety": lambda w, p, rng: operators.safety(w, p, rng, operators.SafetyGrid(w, 400)),
-    "shortest": operators.shortest,
-    "mutation": operators.mutation,
-    "smoothness": operators.smoothness,
-    "shortness": operators.shortness,
-    "position_update": lambda w, p, rng: operators.position_update(w, p, rng, 0.01, 20),
-}
+def _operator(name, world):
+    """The planner's operator object called ``name``, with the paper's settings."""
+    ops = operators.paper_operators(PlannerConfig(), operators.SafetyGrid(world, 400))
+    return next(op for op in ops if op.name == name)
 
 
-@pytest.mark.parametrize("name", list(OPERATOR_CALLS))
-def test_operator_keeps_start_and_goal(name):
+def _copy(batch):
+    return PathBatch(batch.points.copy(), batch.counts.copy(), batch.segments.copy(),
+                     batch.objectives.copy())
+
+
+def test_paper_operators_come_in_section_4_1_order_with_the_config_probabilities():
+    config = PlannerConfig(p_safety=0.1, p_shortest=0.2, p_mutation=0.3, p_smoothness=0.4,
+                           p_shortness=0.6, p_position_update=0.7)
+    ops = operators.paper_operators(config, operators.SafetyGrid(square_world(), 40))
+    assert tuple(op.name for op in ops) == OPERATOR_NAMES
+    assert [op.probability for op in ops] == list(config.operator_probabilities())
+    assert [op.replaces_parent for op in ops] == [False] * 5 + [True]
+
+
+@pytest.mark.parametrize("name", OPERATOR_NAMES)
+def test_operator_keeps_start_and_goal_and_leaves_its_parents_alone(name):
     world = square_world()
     rng = np.random.default_rng(3)
+    op = _operator(name, world)
     parents = _population(world, rng)
-    parents = parents.take(np.nonzero(operators.applicable(name, parents))[0])
-    children = OPERATOR_CALLS[name](world, parents, rng)
+    parents = parents.take(np.nonzero(op.applicable(parents))[0])
+    before = _copy(parents)
+    offspring = op.refine(world, parents, rng)
+    children = offspring.children
     assert len(children) == len(parents)
     _endpoints_fixed(parents, children)
+    for field in ("points", "counts", "segments", "objectives"):
+        assert np.array_equal(getattr(parents, field), getattr(before, field), equal_nan=True)
+    if offspring.parent_segments is not None:     # what it learnt: tighter clearance bounds
+        learnt, old = offspring.parent_segments, before.segments
+        known = ~np.isnan(old[..., 0])
+        assert (learnt[..., 0][known] >= old[..., 0][known]).all()
+        assert (learnt[..., 1][known] <= old[..., 1][known]).all()
+        exact = known & (old[..., 0] == old[..., 1])
+        assert np.array_equal(learnt[exact], old[exact], equal_nan=True)
     evaluate(world, children)
     assert (children.counts >= 2).all()
 
@@ -152,7 +174,7 @@ def test_safety_operator_does_not_reduce_point_clearance_of_moved_points():
     path = np.array([[1, 5], [3.9, 7], [9, 5]], float)     # passes close to the obstacle corner
     parents = PathBatch.from_paths([path])
     evaluate(world, parents)
-    child = operators.safety(world, parents, np.random.default_rng(0), operators.SafetyGrid(world, 400))
+    child = _operator("safety", world).refine(world, parents, np.random.default_rng(0)).children
     evaluate(world, child)
     assert child.counts[0] >= 3
     assert -child.objectives[0, 1] >= -parents.objectives[0, 1] - 1e-12
@@ -231,7 +253,7 @@ def test_segments_an_operator_marks_free_are_free(name):
     Shapely query in evaluate: every such segment must pass an independent check."""
     world = u_world()
     parents = _population(world, np.random.default_rng(6), size=40)
-    children = OPERATOR_CALLS[name](world, parents, np.random.default_rng(7))
+    children = _operator(name, world).refine(world, parents, np.random.default_rng(7)).children
     marked = (children.seg_clear == 0) & (children.seg_upper == np.inf)
     rows, cols = np.nonzero(marked)
     assert len(rows) > 0

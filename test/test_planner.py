@@ -6,10 +6,11 @@ import threading
 import numpy as np
 import pytest
 
-from moea_planner.core import (ConfigError, NoValidPathError, PlannerConfig, StartOccupiedError,
-                               World, evaluate_path, nondominated_mask, plan, shortest_path)
+from moea_planner.core import (AnyOf, Cancellation, ConfigError, MaxGenerations, NoValidPathError,
+                               Planner, PlannerConfig, StartOccupiedError, World, evaluate_path,
+                               nondominated_mask, plan, shortest_path)
 
-from core_worlds import REPO, independent_path_free, square_world
+from core_worlds import REPO, independent_path_free, square_world, u_world
 
 SMALL = PlannerConfig(population_size=30, generations=15)
 
@@ -156,13 +157,131 @@ def test_core_never_imports_rclpy():
 
 
 def test_cancel_inside_a_generation_keeps_the_last_complete_repository():
-    polls = []
+    polls_after_first = []
+    done = []
 
-    def cancel_on_tenth_poll():
-        polls.append(1)
-        return len(polls) >= 10          # 7 polls per generation: stops inside generation 2
+    def cancel_inside_generation_two():   # the third poll after generation 1: between stages
+        if done:
+            polls_after_first.append(1)
+        return len(polls_after_first) >= 3
 
-    result = plan(square_world(), (1, 1), (9, 9), SMALL, rng=0, should_cancel=cancel_on_tenth_poll)
+    result = plan(square_world(), (1, 1), (9, 9), SMALL, rng=0,
+                  progress=lambda p: done.append(p.generation),
+                  should_cancel=cancel_inside_generation_two)
+    assert done == [1]
     assert result.stop_reason == "cancelled" and result.generations == 1
     reference = plan(square_world(), (1, 1), (9, 9), SMALL.replace(generations=1), rng=0)
     assert np.array_equal(result.objectives, reference.objectives)
+
+
+# --------------------------------------------------------------------------- the Planner object
+def test_planner_steps_equal_plan_bit_for_bit():
+    world = square_world()
+    reference = plan(world, (1, 1), (9, 9), SMALL, rng=11)
+    planner = Planner(world, (1, 1), (9, 9), SMALL, rng=11)
+    for generation in range(1, SMALL.generations + 1):
+        planner.step()
+        assert planner.generation == generation
+    assert not planner.has_next() and planner.stop_reason == "generations"
+    assert _same(planner.result(), reference)
+    assert planner.result().evaluations == reference.evaluations
+
+
+def test_planner_result_is_valid_after_every_step():
+    world = u_world()
+    planner = Planner(world, (1, 9), (5, 5), SMALL.replace(generations=4), rng=3)
+    assert len(planner.result()) == 0 and planner.result().best_index == -1   # nothing yet
+    while planner.has_next():
+        planner.step()
+        result = planner.result()
+        assert len(result) >= 1 and nondominated_mask(result.objectives).all()
+        for path, objectives in zip(result.paths, result.objectives):
+            assert independent_path_free(world, path)
+            assert objectives == pytest.approx(evaluate_path(world, path), rel=1e-9, abs=1e-12)
+
+
+def test_terminations_compose_in_order():
+    world = square_world()
+    never = Cancellation(lambda: False)
+    result = Planner(world, (1, 1), (9, 9), SMALL, rng=0,
+                     termination=AnyOf([MaxGenerations(3), never])).run()
+    assert result.generations == 3 and result.stop_reason == "generations"
+    # Several fire at once: the first in order gives the reason.
+    result = Planner(world, (1, 1), (9, 9), SMALL, rng=0, termination=AnyOf(
+        [Cancellation(lambda: True), MaxGenerations(0)])).run()
+    assert result.stop_reason == "cancelled" and len(result) == 0
+
+
+class _JumpingClock:
+    """A fake clock (no sleeps): reads 0 s until ``jump_after`` reads after ``armed`` is
+    set, then 100 s."""
+
+    def __init__(self, jump_after: int):
+        self.jump_after = jump_after
+        self.armed = False
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        if self.armed:
+            self.jump_after -= 1
+            if self.jump_after == 0:
+                self.now = 100.0
+        return self.now
+
+
+def test_time_budget_is_checked_between_operator_stages():
+    """Once the budget runs out inside a generation, that generation is abandoned at the next
+    stage: the result is the repository of the generations completed."""
+    clock = _JumpingClock(jump_after=5)          # two operator stages into generation 2
+    done = []
+
+    def arm(progress):
+        done.append(progress.generation)
+        clock.armed = True
+
+    config = SMALL.replace(max_planning_time=10.0)
+    result = Planner(square_world(), (1, 1), (9, 9), config, rng=0, clock=clock).run(progress=arm)
+    assert done == [1] and result.stop_reason == "time_budget" and result.generations == 1
+    assert result.elapsed_s == pytest.approx(100.0)
+    reference = plan(square_world(), (1, 1), (9, 9), SMALL.replace(generations=1), rng=0)
+    assert np.array_equal(result.objectives, reference.objectives)
+
+
+def test_cancel_during_seeding_returns_the_seeds_found_so_far():
+    """A counting should_cancel stops the run at every possible poll in turn: whenever it
+    stops, the result is valid; the seeding polls more than once; and stopping inside the
+    seeding keeps the seeds computed before (the exact shortest path first)."""
+    world = u_world()
+    start, goal = (1, 9), (5, 5)
+    config = SMALL.replace(generations=1)
+    polls = []
+    plan(world, start, goal, config, rng=0, should_cancel=lambda: polls.append(1) and False)
+    seeds_only = 0
+    for stop_at in range(1, len(polls) + 1):
+        count = []
+        result = plan(World(world.original_border, world.original_obstacles), start, goal,
+                      config, rng=0, should_cancel=lambda: len(count.append(1) or count) >= stop_at)
+        assert result.stop_reason == "cancelled"
+        for path in result.paths:
+            assert independent_path_free(world, path)
+        if result.generations == 0 and len(result):
+            seeds_only += 1
+            exact = evaluate_path(world, shortest_path(world, np.array(start, float),
+                                                       np.array(goal, float)))[0]
+            assert result.objectives[:, 0].min() == pytest.approx(exact)
+    assert seeds_only >= 1
+
+
+def test_degenerate_bottleneck_terminates_and_honours_cancel():
+    """Issue 21: an endpoint ~1e-16 off an obstacle edge made the widest-path bisection loop
+    for ever (hi shrinking to a subnormal) before any budget was checked."""
+    q = [[35.68836226363474, 12.67328755205264], [34.833266574162245, 13.201068646676521],
+         [36.21686244384082, 13.921407536540702], [37.11880481468053, 14.224057752305384]]
+    world = World.from_coordinates([q], bounds=[30.579376540173655, 11.186140587975622,
+                                                39.57299484877573, 24.082585825623475])
+    start, goal = (35.26081441889849, 12.93717809936458), (36.21686244468107, 13.921407537082898)
+    cancelled = plan(world, start, goal, PlannerConfig(max_planning_time=1), should_cancel=lambda: True)
+    assert cancelled.stop_reason == "cancelled" and len(cancelled) == 0
+    result = plan(world, start, goal, SMALL.replace(generations=2), rng=0)
+    assert result.generations == 2 and len(result) >= 1
+    assert all(world.path_free(p) for p in result.paths)

@@ -1,8 +1,8 @@
 """The ROS-free planning core: world model, objectives, repository, operators, MOEA.
 
-Pure Python + NumPy/SciPy/Shapely/moocore; never imports rclpy (a test proves it).
+Pure Python + NumPy/SciPy/Shapely; never imports rclpy (a test proves it).
 """
-from .algorithm import plan
+from .algorithm import Planner, plan
 from .config import OPERATOR_NAMES, PlannerConfig
 from .errors import (ConfigError, EndpointError, EndpointInvalidError, EndpointOccupiedError,
                      EndpointOutsideError, GoalOccupiedError, GoalOutsideError, InvalidMapError,
@@ -11,10 +11,12 @@ from .objectives import evaluate_path, path_length, path_safety, path_smoothness
 from .pareto import best_compromise, nondominated_mask
 from .result import OBJECTIVE_NAMES, PlanResult, Progress
 from .seeding import safest_path, shortest_path
+from .termination import AnyOf, Cancellation, MaxGenerations, MaxTime, Termination
 from .world import MapWarning, World
 
 __all__ = [
-    "plan", "PlannerConfig", "OPERATOR_NAMES", "World", "MapWarning", "PlanResult", "Progress",
+    "plan", "Planner", "Termination", "MaxGenerations", "MaxTime", "Cancellation", "AnyOf",
+    "PlannerConfig", "OPERATOR_NAMES", "World", "MapWarning", "PlanResult", "Progress",
     "OBJECTIVE_NAMES", "evaluate_path", "path_length", "path_safety", "path_smoothness",
     "best_compromise", "nondominated_mask", "shortest_path", "safest_path",
     "PlannerError", "InvalidMapError", "ConfigError", "EndpointError", "EndpointInvalidError",

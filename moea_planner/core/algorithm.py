@@ -1,11 +1,20 @@
-"""The MOEA of paper §4.1: population POP, repository REP, six refiner operators per generation.
+"""The MOEA of paper §4.1 as a :class:`Planner` object (pymoo's ask-the-algorithm shape):
+population POP, repository REP, six refiner operators per generation, composable termination.
+
+``Planner(world, start, goal, config, rng=...)`` checks the request; each :meth:`~Planner.step`
+runs one generation (the first one seeds the population first, §4.8); :meth:`~Planner.result`
+returns the current repository as a :class:`~.result.PlanResult` at any time.
+:func:`plan` is the one-call wrapper. A :class:`~.termination.Termination` (generations,
+time budget, cancel request) is checked between generations and, through a checkpoint,
+between the operator stages of a generation and inside the seeding's long loops: a run stops
+within one stage and returns what it has (the seeds count).
 
 Within a generation every individual is independent of the others (REP only changes at the
 generation's end), so each operator runs over the whole population at once: for operator k,
 a probability mask picks the individuals it refines, their children are evaluated in one
-vectorised pass, feasible children join NEWPOP, and each individual whose child is infeasible
-is replaced by a repository member REP[h] before operator k + 1 sees it. The position-update
-child replaces its parent when feasible. Then REP = non-dominated(REP ∪ POP ∪ NEWPOP),
+vectorised pass, feasible children join NEWPOP (or, for the position update, replace their
+parent), and each individual whose child is infeasible is replaced by a repository member
+REP[h] before operator k + 1 sees it. Then REP = non-dominated(REP ∪ POP ∪ NEWPOP),
 truncated to capacity. The result is the same as the paper's individual-by-individual loop;
 only the order of the random draws differs.
 
@@ -20,149 +29,229 @@ from collections.abc import Callable
 
 import numpy as np
 
-from . import operators
 from .batch import PathBatch, evaluate, settle_safety
-from .config import OPERATOR_NAMES, PlannerConfig
+from .config import PlannerConfig
 from .objectives import evaluate_path
+from .operators import Operator, SafetyGrid, paper_operators
 from .pareto import best_compromise
 from .repository import Repository
-from .result import (STOP_CANCELLED, STOP_GENERATIONS, STOP_TIME_BUDGET, STOP_TRIVIAL, PlanResult,
-                     Progress)
+from .result import STOP_TRIVIAL, PlanResult, Progress
 from .seeding import random_paths, safest_path, shortest_path, widest_path
+from .termination import Checkpoint, Clock, Interrupted, Termination, default_termination
 from .world import World
 
 ProgressCallback = Callable[[Progress], None]
 CancelCheck = Callable[[], bool]
 
 
-def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
-         rng: np.random.Generator | int | None = None,
-         progress: ProgressCallback | None = None,
-         should_cancel: CancelCheck | None = None) -> PlanResult:
-    """Find the Pareto set of collision-free paths from ``start`` to ``goal``.
+class Planner:
+    """One planning run from ``start`` to ``goal``, advanced a generation at a time.
 
     Args:
         world: the workspace.
         start, goal: (2,) points, map units.
         config: MOEA settings (validated here); default: the paper's.
         rng: a Generator, or a seed for ``numpy.random.default_rng`` (None: fresh entropy).
-            The same seed gives an identical result.
-        progress: called after every generation with a :class:`Progress`.
-        should_cancel: polled before every generation and every operator stage; returning True
-            stops the run, which then returns the current repository.
+            The same seed gives an identical run.
+        should_cancel: polled with the termination; returning True stops the run.
+        termination: replaces the default one, ``default_termination(config.generations,
+            config.max_planning_time, should_cancel, clock)``.
+        clock: seconds, for the time budget and the reported times (tests pass a fake one).
 
-    Returns:
-        PlanResult; ``stop_reason`` says whether all generations ran, the time budget
-        (``config.max_planning_time``) ran out, or the run was cancelled.
+    Raises (at construction): ConfigError, EndpointInvalidError, StartOutsideError,
+    GoalOutsideError, StartOccupiedError, GoalOccupiedError, NoValidPathError (start and
+    goal in different regions). :meth:`step` raises NoValidPathError if the seeding finds
+    no path after all (a passage of zero width).
 
-    Raises:
-        ConfigError, EndpointInvalidError, StartOutsideError, GoalOutsideError,
-        StartOccupiedError, GoalOccupiedError, NoValidPathError (found by the seeding step,
-        before any generation runs).
+    Attributes:
+        generation: generations completed.
+        stop_reason: None while the run goes on, then one of the ``STOP_*`` reasons.
+        evaluations: candidate paths evaluated so far.
+        seed_time_s: seconds the initialisation (§4.8) took, once it has run.
     """
-    t0 = time.perf_counter()
-    config = (config or PlannerConfig()).validate()
-    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    start, goal = world.check_endpoints(start, goal)
-    if np.array_equal(start, goal):
-        path = np.vstack([start, goal])
-        return PlanResult([path], evaluate_path(world, path)[None], 0, 0,
-                          time.perf_counter() - t0, STOP_TRIVIAL, 0.0, 1, start, goal)
-    deadline = t0 + config.max_planning_time if config.max_planning_time > 0 else np.inf
-    cancelled = should_cancel or (lambda: False)
 
-    # §4.8 initialisation. The exact shortest path also proves a path exists.
-    seeds = [shortest_path(world, start, goal)]
-    if config.seed_safest_path:
-        safe = (widest_path(world, start, goal) if config.safest_seed == "widest"
-                else safest_path(world, start, goal))
-        if safe is not None:
-            seeds.append(safe)
-    if not config.seed_shortest_path:
-        seeds = seeds[1:]
-    n_random = max(config.population_size - len(seeds), 0)
-    lo, hi = config.random_rotation_points
-    paths = seeds[:config.population_size] + random_paths(world, start, goal, rng, n_random, lo, hi)
-    pop = PathBatch.from_paths(paths)
-    feasible = evaluate(world, pop)
-    evaluations = len(pop)
-    rep = Repository(config.repository_size, config.grid_divisions)
-    if not feasible.any():
-        # Only possible when both seeds are disabled: fall back on the exact shortest path.
-        fallback = PathBatch.from_paths([shortest_path(world, start, goal)])
-        evaluate(world, fallback)
-        rep.update(fallback, rng)
-    else:
-        rep.update(pop.take(np.nonzero(feasible)[0]), rng)
-    seed_time = time.perf_counter() - t0
+    def __init__(self, world: World, start, goal, config: PlannerConfig | None = None, *,
+                 rng: np.random.Generator | int | None = None,
+                 should_cancel: CancelCheck | None = None,
+                 termination: Termination | None = None, clock: Clock = time.perf_counter):
+        self._clock = clock
+        self._t0 = clock()
+        self.config = (config or PlannerConfig()).validate()
+        self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        self.world = world
+        self.start, self.goal = world.check_endpoints(start, goal)
+        self.termination = termination if termination is not None else default_termination(
+            self.config.generations, self.config.max_planning_time, should_cancel, clock)
+        self.generation = 0
+        self.evaluations = 0
+        self.seed_time_s = 0.0
+        self.stop_reason: str | None = None
+        self._checkpoint = Checkpoint(self.termination, lambda: self.generation)
+        self._seeds: list[np.ndarray] = []
+        self._pop: PathBatch | None = None
+        self._rep: Repository | None = None
+        self._operators: tuple[Operator, ...] = ()
+        self._trivial = bool(np.array_equal(self.start, self.goal))
+        if self._trivial:
+            self.stop_reason = STOP_TRIVIAL
+        self.termination.start()
 
-    probabilities = config.operator_probabilities()
-    # Cell-centre clearances never change for a map: later plans on it reuse them.
-    grid = world.cached(("safety_grid", config.safety_grid),
-                        lambda: operators.SafetyGrid(world, config.safety_grid))
-    stop_reason = STOP_GENERATIONS
-    generation = 0
-    while generation < config.generations:
-        if cancelled():
-            stop_reason = STOP_CANCELLED
-            break
-        if time.perf_counter() >= deadline:
-            stop_reason = STOP_TIME_BUDGET
-            break
+    # ------------------------------------------------------------------ driving the run
+    def has_next(self) -> bool:
+        """Whether the run goes on (asks the termination; once it fires, it stays stopped)."""
+        if self.stop_reason is None:
+            self.stop_reason = self.termination.reason(self.generation)
+        return self.stop_reason is None
+
+    def step(self) -> None:
+        """Run one generation; the first call initialises the population first (§4.8). Does
+        nothing once the run has stopped. A termination firing inside the work stops the run
+        there: an unfinished generation is abandoned and REP stays as it was."""
+        if not self.has_next():
+            return
+        try:
+            if self._pop is None:
+                self._initialize()
+                if not self.has_next():
+                    return
+            self._generation()
+        except Interrupted as exc:
+            self.stop_reason = exc.reason
+
+    def run(self, progress: ProgressCallback | None = None) -> PlanResult:
+        """Step until the termination fires; ``progress`` is called after every generation."""
+        while self.has_next():
+            done = self.generation
+            self.step()
+            if progress is not None and self.generation > done:
+                progress(self.progress())
+        return self.result()
+
+    def progress(self) -> Progress:
+        """The state after the last completed generation."""
+        rep = self._current_repository()
+        best = rep.objectives.min(axis=0) if len(rep) else np.full(3, np.nan)
+        return Progress(self.generation, len(rep), best, self._clock() - self._t0)
+
+    def result(self) -> PlanResult:
+        """The current set: REP's members sorted by length (ties: safety, smoothness), every
+        one feasible with exact objectives; empty (``best_index`` −1) when the run stopped
+        before any path was found."""
+        elapsed = self._clock() - self._t0
+        if self._trivial:
+            path = np.vstack([self.start, self.goal])
+            return PlanResult([path], evaluate_path(self.world, path)[None], 0, 0, elapsed,
+                              STOP_TRIVIAL, 0.0, 1, self.start, self.goal)
+        members = self._current_repository().members
+        order = np.lexsort(members.objectives.T[::-1])
+        paths = [members.path(int(r)) for r in order]
+        objectives = members.objectives[order].copy()
+        best = best_compromise(objectives) if len(objectives) else -1
+        return PlanResult(paths, objectives, best, self.generation, elapsed,
+                          self.stop_reason or "", self.seed_time_s, self.evaluations,
+                          self.start, self.goal)
+
+    # ------------------------------------------------------------------ §4.8 initialisation
+    def _initialize(self) -> None:
+        config, world, rng = self.config, self.world, self.rng
+        check = self._checkpoint
+        # The exact shortest path also proves a path exists.
+        self._seeds.append(shortest_path(world, self.start, self.goal, checkpoint=check))
+        if config.seed_safest_path:
+            safe = (widest_path(world, self.start, self.goal, checkpoint=check)
+                    if config.safest_seed == "widest"
+                    else safest_path(world, self.start, self.goal, checkpoint=check))
+            if safe is not None:
+                self._seeds.append(safe)
+        seeds = self._seeds if config.seed_shortest_path else self._seeds[1:]
+        n_random = max(config.population_size - len(seeds), 0)
+        lo, hi = config.random_rotation_points
+        paths = seeds[:config.population_size] + random_paths(
+            world, self.start, self.goal, rng, n_random, lo, hi, checkpoint=check)
+        pop = PathBatch.from_paths(paths)
+        feasible = evaluate(world, pop)
+        self.evaluations += len(pop)
+        rep = Repository(config.repository_size, config.grid_divisions)
+        if not feasible.any():
+            # Only possible when both seeds are disabled: fall back on the exact shortest path.
+            rep.update(self._evaluated(self._seeds[:1]), rng)
+        else:
+            rep.update(pop.take(np.nonzero(feasible)[0]), rng)
+        # Cell-centre clearances never change for a map: later plans on it reuse them.
+        grid = world.cached(("safety_grid", config.safety_grid),
+                            lambda: SafetyGrid(world, config.safety_grid))
+        self._operators = paper_operators(config, grid)
+        self._pop, self._rep = pop, rep
+        self.seed_time_s = self._clock() - self._t0
+
+    def _evaluated(self, paths: list[np.ndarray]) -> PathBatch:
+        """The feasible ones of ``paths``, evaluated with exact objectives."""
+        batch = PathBatch.from_paths(paths)
+        return batch.take(np.nonzero(evaluate(self.world, batch))[0])
+
+    def _current_repository(self) -> Repository:
+        """REP, or while the initialisation has not finished, one holding the seeds found."""
+        if self._rep is not None:
+            return self._rep
+        rep = Repository(self.config.repository_size, self.config.grid_divisions)
+        if self._seeds:
+            rep.update(self._evaluated(self._seeds), np.random.default_rng(0))
+        return rep
+
+    # ------------------------------------------------------------------ §4.1 step 5
+    def _generation(self) -> None:
+        world, rng, rep, pop = self.world, self.rng, self._rep, self._pop
+        check = self._checkpoint
         newpop = []
-        for name, probability in zip(OPERATOR_NAMES, probabilities):
-            if cancelled():   # abandon the unfinished generation; REP stays as it was
-                stop_reason = STOP_CANCELLED
-                break
-            chosen = (rng.random(len(pop)) < probability) & operators.applicable(name, pop)
+        for operator in self._operators:
+            check()          # an unfinished generation is abandoned; REP stays as it was
+            chosen = (rng.random(len(pop)) < operator.probability) & operator.applicable(pop)
             rows = np.nonzero(chosen)[0]
             if len(rows) == 0:
                 continue
             parents = pop.take(rows)    # as wide as its longest path, not POP's
-            children = _apply(name, world, parents, rng, config, grid)
-            if name == "safety":  # keep the critical points and clearances it computed
-                pop.segments[rows, :parents.width - 1] = parents.segments
+            offspring = operator.refine(world, parents, rng)
+            if offspring.parent_segments is not None:      # what it learnt about the parents
+                pop.segments[rows, :parents.width - 1] = offspring.parent_segments
+            children = offspring.children
             ok = evaluate(world, children, exact_safety=False)   # settled below
-            evaluations += len(rows)
+            self.evaluations += len(rows)
             good = None if ok.all() else np.nonzero(ok)[0]   # feasible children (None: all)
-            if name == "position_update":
+            if operator.replaces_parent:
                 pop.put(rows if good is None else rows[good], children, good)
             else:
                 newpop.append((children, good))      # copied once, into the candidates
             bad = rows[~ok]
             if len(bad):
                 rep.copy_members(pop, bad, rep.select(rng, len(bad)))
-        if stop_reason == STOP_CANCELLED:
-            break
+        check()
         # Exact safety for every candidate that could enter REP; the others are dominated by
         # a member of REP whatever their clearance and drop out of the update anyway.
         pop_ok = np.nonzero(~np.isnan(pop.objectives).any(axis=1))[0]
         candidates = PathBatch.stack([(pop, pop_ok)] + newpop)
         settle_safety(world, candidates, rep.objectives)
+        check()
         # POP's rows stay in POP: keep what settling learnt about them.
         settled = min(candidates.width, pop.width) - 1      # beyond: padding in these rows
         pop.segments[pop_ok, :settled] = candidates.segments[:len(pop_ok), :settled]
         pop.objectives[pop_ok] = candidates.objectives[:len(pop_ok)]
         rep.update(candidates, rng)
-        pop = pop.trimmed()
-        generation += 1
-        if progress is not None:
-            progress(Progress(generation, len(rep), rep.objectives.min(axis=0),
-                              time.perf_counter() - t0))
-
-    members = rep.members
-    order = np.lexsort(members.objectives.T[::-1])        # by length, then safety, smoothness
-    paths = [members.path(int(r)) for r in order]
-    objectives = members.objectives[order].copy()
-    return PlanResult(paths, objectives, best_compromise(objectives), generation,
-                      time.perf_counter() - t0, stop_reason, seed_time, evaluations, start, goal)
+        self._pop = pop.trimmed()
+        self.generation += 1
 
 
-def _apply(name: str, world: World, parents: PathBatch, rng: np.random.Generator,
-           config: PlannerConfig, grid: operators.SafetyGrid) -> PathBatch:
-    if name == "safety":
-        return operators.safety(world, parents, rng, grid, config.safety_bottleneck_only)
-    if name == "position_update":
-        return operators.position_update(world, parents, rng, config.velocity_fraction,
-                                         config.max_shrink_steps)
-    return getattr(operators, name)(world, parents, rng)
+def plan(world: World, start, goal, config: PlannerConfig | None = None, *,
+         rng: np.random.Generator | int | None = None,
+         progress: ProgressCallback | None = None,
+         should_cancel: CancelCheck | None = None) -> PlanResult:
+    """Find the Pareto set of collision-free paths from ``start`` to ``goal``: a
+    :class:`Planner` run to its end (see it for the arguments and errors); ``progress`` is
+    called after every generation with a :class:`Progress`.
+
+    Returns:
+        PlanResult; ``stop_reason`` says whether all generations ran, the time budget
+        (``config.max_planning_time``) ran out, or the run was cancelled
+        (``should_cancel()`` returned true). A run stopped before the first path was found
+        returns an empty set.
+    """
+    return Planner(world, start, goal, config, rng=rng, should_cancel=should_cancel).run(progress)

@@ -12,6 +12,9 @@ batch form does them at once; deviations are noted per operator.
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
 import numpy as np
 
 from .batch import PathBatch, points_differ, splice, split_points
@@ -22,14 +25,6 @@ from .world import World
 
 #: Offsets of the 8 neighbouring cells of the safety grid (§4.2).
 _NEIGHBOURS = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy])
-
-
-def applicable(name: str, batch: PathBatch) -> np.ndarray:
-    """(B,) bool: rows the operator ``name`` can change (safety: any path; others need a
-    rotation point)."""
-    if name == "safety":
-        return np.ones(len(batch), bool)
-    return batch.counts > 2
 
 
 class SafetyGrid:
@@ -86,7 +81,7 @@ class SafetyGrid:
 
 
 def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: SafetyGrid,
-           bottleneck_only: bool = False) -> PathBatch:
+           bottleneck_only: bool = False) -> tuple[PathBatch, np.ndarray]:
     """§4.2: move each segment's critical point to the safest of its safety-grid neighbours.
 
     For every segment the critical point (its point closest to an obstacle or the border) is
@@ -96,8 +91,12 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     adds the winner as a new rotation point between the segment's ends; start and goal stay.
     All segments of a path are handled at once from the parent (the paper handles them in
     turn; only a rotation point shared by two segments could see both, and both then propose
-    the same move). Critical points are cached per segment in ``parents.seg_crit``, which this
-    function fills in place.
+    the same move).
+
+    Returns the children and the parents' segment cache (B, K−1, 4) completed with the
+    critical points and exact clearances this call computed (a new array where it learnt
+    something, else ``parents.segments`` itself; ``parents`` is never modified), so the caller
+    can keep them for the parents' later use.
 
     ``bottleneck_only`` (an option beyond the paper) refines only the segments whose clearance
     is the path's minimum: the only ones that can change the safety objective. It stops the
@@ -116,11 +115,15 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     # The move needs each segment's exact clearance: the query that finds the critical point
     # gives it, for segments that only had bounds.
     unknown = np.isnan(critical[:, 0]) | (cache[:, 1] > cache[:, 0])
+    segments = parents.segments
     if unknown.any():
         critical[unknown], exact = world.critical_points(a[unknown], b[unknown])
         feasible = cache[:, 0] >= 0
         cache[unknown & feasible, 0] = cache[unknown & feasible, 1] = exact[feasible[unknown]]
-        scatter(parents.segments, rows[unknown], segs[unknown], cache[unknown])
+        segments = segments.copy()
+        scatter(segments, rows[unknown], segs[unknown], cache[unknown])
+        # The children derive their segment caches from what was just learnt.
+        parents = PathBatch(parents.points, parents.counts, segments, parents.objectives)
     target, target_clear = grid.best_neighbour(critical)
     improved = target_clear > np.maximum(cache[:, 0], 0.0)
     tol = 1e-12 * float(world.extent.max())
@@ -145,7 +148,7 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
         scatter(xy, r, c, target[sel])
         scatter(clear, r, c, target_clear[sel])
     return splice(parents, moved=moved, new_xy=new_xy, insert_after=insert_after,
-                  insert_xy=insert_xy, new_clear=new_clear, insert_clear=insert_clear)
+                  insert_xy=insert_xy, new_clear=new_clear, insert_clear=insert_clear), segments
 
 
 def shortest(world: World, parents: PathBatch, rng: np.random.Generator) -> PathBatch:
@@ -331,3 +334,134 @@ def _norms(v: np.ndarray) -> np.ndarray:
     """Euclidean length of each row of v (N, 2): ``np.linalg.norm(v, axis=1)``, bit for bit,
     without its generic-axis overhead."""
     return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])
+
+
+# ---------------------------------------------------------------------------- operator objects
+@dataclass(frozen=True)
+class Offspring:
+    """What an operator produced for its parents.
+
+    Attributes:
+        children: one child per parent, same order.
+        parent_segments: (B, K−1, 4) the parents' segment cache as the operator completed it
+            (critical points and exact clearances it had to compute), or None if it learnt
+            nothing: the planner keeps it in POP so later stages need not ask again.
+    """
+
+    children: PathBatch
+    parent_segments: np.ndarray | None = None
+
+
+class Operator(ABC):
+    """A refiner operator of §4.1: its name, the probability of refining an individual each
+    generation, and what its child replaces.
+
+    ``replaces_parent`` False: a feasible child joins NEWPOP (operators 1–5 of §4.1);
+    True: a feasible child replaces its parent in POP (the position update, step (iv)). In
+    both cases an infeasible child makes the planner replace the parent by a repository
+    member REP[h] before the next operator sees it.
+
+    Subclasses define :meth:`refine` (around the vectorised kernel) and may narrow
+    :meth:`applicable`. Neither modifies the parents.
+    """
+
+    name = ""
+    replaces_parent = False
+
+    def __init__(self, probability: float):
+        self.probability = probability
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(probability={self.probability})"
+
+    def applicable(self, batch: PathBatch) -> np.ndarray:
+        """(B,) bool: the rows this operator can change (by default: paths with a rotation
+        point)."""
+        return batch.counts > 2
+
+    @abstractmethod
+    def refine(self, world: World, parents: PathBatch, rng: np.random.Generator) -> Offspring:
+        """One child per parent (of the rows :meth:`applicable` allows)."""
+
+
+class SafetyOperator(Operator):
+    """§4.2 on a :class:`SafetyGrid` (see :func:`safety`)."""
+
+    name = "safety"
+
+    def __init__(self, probability: float, grid: SafetyGrid, bottleneck_only: bool = False):
+        super().__init__(probability)
+        self.grid = grid
+        self.bottleneck_only = bottleneck_only
+
+    def applicable(self, batch: PathBatch) -> np.ndarray:
+        return np.ones(len(batch), bool)          # a straight path has a critical point too
+
+    def refine(self, world: World, parents: PathBatch, rng: np.random.Generator) -> Offspring:
+        children, segments = safety(world, parents, rng, self.grid, self.bottleneck_only)
+        return Offspring(children, None if segments is parents.segments else segments)
+
+
+class ShortestOperator(Operator):
+    """§4.3 (see :func:`shortest`)."""
+
+    name = "shortest"
+
+    def refine(self, world, parents, rng):
+        return Offspring(shortest(world, parents, rng))
+
+
+class MutationOperator(Operator):
+    """§4.4 (see :func:`mutation`)."""
+
+    name = "mutation"
+
+    def refine(self, world, parents, rng):
+        return Offspring(mutation(world, parents, rng))
+
+
+class SmoothnessOperator(Operator):
+    """§4.5 (see :func:`smoothness`)."""
+
+    name = "smoothness"
+
+    def refine(self, world, parents, rng):
+        return Offspring(smoothness(world, parents, rng))
+
+
+class ShortnessOperator(Operator):
+    """§4.6 (see :func:`shortness`)."""
+
+    name = "shortness"
+
+    def refine(self, world, parents, rng):
+        return Offspring(shortness(world, parents, rng))
+
+
+class PositionUpdateOperator(Operator):
+    """§4.7, eq. (7)–(8) (see :func:`position_update`); its feasible child replaces its
+    parent."""
+
+    name = "position_update"
+    replaces_parent = True
+
+    def __init__(self, probability: float, velocity_fraction: float, max_shrink_steps: int):
+        super().__init__(probability)
+        self.velocity_fraction = velocity_fraction
+        self.max_shrink_steps = max_shrink_steps
+
+    def refine(self, world, parents, rng):
+        return Offspring(position_update(world, parents, rng, self.velocity_fraction,
+                                         self.max_shrink_steps))
+
+
+def paper_operators(config, grid: SafetyGrid) -> tuple[Operator, ...]:
+    """The six operators of §4.1 in the order they are applied, with ``config``'s
+    probabilities (a :class:`~.config.PlannerConfig`)."""
+    return (SafetyOperator(config.p_safety, grid, config.safety_bottleneck_only),
+            ShortestOperator(config.p_shortest),
+            MutationOperator(config.p_mutation),
+            SmoothnessOperator(config.p_smoothness),
+            ShortnessOperator(config.p_shortness),
+            PositionUpdateOperator(config.p_position_update, config.velocity_fraction,
+                                   config.max_shrink_steps))

@@ -1,18 +1,57 @@
-"""Pareto utilities: non-dominated filtering (moocore) and the paper's best compromise (§5)."""
+"""Pareto utilities: non-dominated filtering and the paper's best compromise (§5), on NumPy.
+
+The non-dominated filter works on bitsets: for each objective, sorting once gives, for every
+point, the set of points no worse than it in that objective as a prefix of the sorted order,
+i.e. one row of a cumulative-OR table of 64-bit words. Intersecting the rows of the three
+objectives gives the points that weakly dominate it, in O(M · M/64) word operations after
+the sorts instead of O(M²) comparisons: a few hundred microseconds for the repository's
+~600 points (moocore's C code, which only the benchmarks use now, is faster still).
+"""
 from __future__ import annotations
 
-import moocore
 import numpy as np
 
+_ONE = np.uint64(1)
+_ALL = np.uint64(2**64 - 1)
 
-def nondominated_mask(objectives: np.ndarray) -> np.ndarray:
-    """Rows of objectives (M, 3) (all minimised) that no other row dominates, (M,) bool.
 
-    Duplicated objective vectors keep only their first occurrence.
+def nondominated_mask(objectives: np.ndarray, rtol: float = 0.0) -> np.ndarray:
+    """Rows of objectives (M, k) (all minimised) that no other row dominates, (M,) bool.
+
+    Differences up to ``rtol`` times the largest magnitude of an objective over the set count
+    as ties (0: exact comparisons). A row is dropped when another row is no worse in every
+    objective (within the tolerance) and either better beyond the tolerance in one of them,
+    or tied in all and earlier in the array: of tied rows (duplicates when ``rtol`` is 0) only
+    the first is kept.
     """
     if len(objectives) == 0:
         return np.zeros(0, bool)
-    return np.asarray(moocore.is_nondominated(objectives, keep_weakly=False), dtype=bool)
+    cols = np.array(objectives, dtype=float).reshape(len(objectives), -1).T.copy()   # (k, M)
+    k, m = cols.shape
+    words = (m + 63) >> 6
+    # prefix[c, r]: bitset of the r rows smallest in objective c (r = 0 .. M).
+    order = np.argsort(cols, axis=1, kind="stable")
+    onehot = np.zeros((k, m + 1, words), np.uint64)
+    onehot[np.arange(k)[:, None], np.arange(1, m + 1)[None, :], order >> 6] = \
+        np.left_shift(_ONE, (order & 63).astype(np.uint64))
+    prefix = np.bitwise_or.accumulate(onehot, axis=1).reshape(k * (m + 1), words)
+    ranked = np.take_along_axis(cols, order, axis=1)
+    tol = rtol * np.abs(cols).max(axis=1) if rtol else np.zeros(k)
+    # Row numbers into ``prefix``: the rows no worse than each row's value (+ tol) in
+    # objective c, and those better beyond the tolerance.
+    no_worse = np.empty((k, m), np.int64)
+    better = np.empty((k, m), np.int64)
+    for c in range(k):
+        no_worse[c] = ranked[c].searchsorted(cols[c] + tol[c], side="right") + c * (m + 1)
+        better[c] = ranked[c].searchsorted(cols[c] - tol[c], side="left") + c * (m + 1)
+    no_worse, better = prefix.take(no_worse, axis=0), prefix.take(better, axis=0)  # (k, M, W)
+    weakly = np.bitwise_and.reduce(no_worse, axis=0)
+    strictly = np.bitwise_or.reduce(better, axis=0)
+    # Rows before each row in the array: the tie-break.
+    row = np.arange(m)
+    earlier = np.where(np.arange(words)[None, :] < (row >> 6)[:, None], _ALL, np.uint64(0))
+    earlier[row, row >> 6] = np.left_shift(_ONE, (row & 63).astype(np.uint64)) - _ONE
+    return ~(weakly & (strictly | earlier)).any(axis=1)
 
 
 def dominated_by(points: np.ndarray, reference: np.ndarray) -> np.ndarray:

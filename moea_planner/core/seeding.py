@@ -19,33 +19,60 @@
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import shapely
 from scipy.sparse import coo_matrix, csr_matrix
 from shapely.geometry.polygon import orient
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
-from .errors import NoValidPathError, format_point
+from .errors import InvalidMapError, NoValidPathError, format_point
+from .termination import no_checkpoint
 from .world import World
 
+Checkpoint = Callable[[], None]
 
-def sample_free_points(world: World, rng: np.random.Generator, size: int) -> np.ndarray:
-    """``size`` points drawn uniformly from the free space, (size, 2) float64."""
+#: Rounds of rejection sampling before sample_free_points gives up: the acceptance rate is
+#: estimated from the free area, so a few rounds suffice unless the free space has (almost)
+#: no area (then no amount of sampling helps).
+_MAX_SAMPLING_ROUNDS = 100
+
+#: Bisection steps of clearance_bottleneck, at most: 2^-60 of the start's clearance is far
+#: below any tolerance asked for.
+_MAX_BISECTIONS = 60
+
+
+def sample_free_points(world: World, rng: np.random.Generator, size: int, *,
+                       checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
+    """``size`` points drawn uniformly from the free space, (size, 2) float64.
+
+    Raises:
+        InvalidMapError: no free point found in :data:`_MAX_SAMPLING_ROUNDS` rounds of
+            rejection sampling (a free space of almost no area).
+    """
     xmin, ymin, xmax, ymax = world.free.bounds
     fraction = max(world.free.area / max((xmax - xmin) * (ymax - ymin), 1e-300), 1e-3)
     out = np.empty((0, 2))
-    while len(out) < size:
+    for _ in range(_MAX_SAMPLING_ROUNDS):
+        if len(out) >= size:
+            return out[:size]
+        checkpoint()
         draw = int((size - len(out)) / fraction * 1.2) + 8
         pts = rng.uniform((xmin, ymin), (xmax, ymax), size=(draw, 2))
         out = np.concatenate([out, pts[world.is_free(pts)]])
-    return out[:size]
+    if len(out) >= size:
+        return out[:size]
+    raise InvalidMapError(f"could not sample {size} free points in {_MAX_SAMPLING_ROUNDS} rounds: "
+                          f"the free space (area {world.free.area:.3g}) has almost no area")
 
 
 def random_paths(world: World, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator,
-                 size: int, k_min: int, k_max: int) -> list[np.ndarray]:
+                 size: int, k_min: int, k_max: int, *,
+                 checkpoint: Checkpoint = no_checkpoint) -> list[np.ndarray]:
     """``size`` paths start → k random free points → goal, k uniform in [k_min, k_max]."""
     ks = rng.integers(k_min, k_max + 1, size=size)
-    pool = sample_free_points(world, rng, int(ks.sum()))
+    pool = sample_free_points(world, rng, int(ks.sum()), checkpoint=checkpoint)
     splits = np.split(pool, np.cumsum(ks)[:-1]) if size else []
     return [np.vstack([start, middle, goal]) for middle in splits]
 
@@ -130,8 +157,10 @@ def _tangent_pairs(verts: np.ndarray, prevs: np.ndarray, nexts: np.ndarray):
         yield block[r[at_j]], j[at_j]
 
 
-def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Reflex vertices and the visible, tangent vertex–vertex edges; cached per world.
+def _vertex_graph(world: World, checkpoint: Checkpoint = no_checkpoint
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Reflex vertices and the visible, tangent vertex–vertex edges; cached per world (not
+    when ``checkpoint`` interrupts the computation).
 
     Returns (vertices (V, 2), previous (V, 2), next (V, 2), edge_i (E,), edge_j (E,)).
     """
@@ -139,6 +168,7 @@ def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
         verts, prevs, nexts = _reflex_vertices(world)
         edges_i, edges_j = [], []
         for i, j in _tangent_pairs(verts, prevs, nexts):
+            checkpoint()
             visible = world.chords_free(verts[i], verts[j])
             edges_i.append(i[visible])
             edges_j.append(j[visible])
@@ -149,7 +179,7 @@ def _vertex_graph(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 
 
 def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
-                  lazy: bool = False) -> np.ndarray:
+                  lazy: bool = False, checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
     """Exact Euclidean shortest collision-free path, (N, 2) float64 (start and goal included).
 
     The vertex–vertex part of the visibility graph is computed once per world; each call adds
@@ -158,6 +188,8 @@ def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
     all candidate edges (tangent at their vertex ends) and checks only those of the route it
     finds, dropping blocked ones and searching again until a route is free (lazy PRM, Bohlin &
     Kavraki 2000). Both give the same path: the lazy route is never longer than any free one.
+
+    ``checkpoint`` is called between blocks of work (it may raise to interrupt).
 
     Raises:
         NoValidPathError: start and goal are not connected in the free space.
@@ -171,7 +203,7 @@ def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
         vi = np.concatenate([i for i, _ in pairs]) if pairs else np.empty(0, np.int64)
         vj = np.concatenate([j for _, j in pairs]) if pairs else np.empty(0, np.int64)
     else:
-        verts, prevs, nexts, vi, vj = _vertex_graph(world)
+        verts, prevs, nexts, vi, vj = _vertex_graph(world, checkpoint)
     nodes = np.vstack([start, goal, verts])
     # Edges start/goal -> vertex, tangent at the vertex end.
     ends = np.repeat([0, 1], len(verts))
@@ -180,7 +212,7 @@ def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
     ends, k = ends[tangent], k[tangent]
     if lazy:
         route = _lazy_route(world, nodes, np.concatenate([ends, vi + 2]),
-                            np.concatenate([k + 2, vj + 2]))
+                            np.concatenate([k + 2, vj + 2]), checkpoint)
     else:
         visible = world.chords_free(nodes[ends], verts[k])
         i = np.concatenate([ends[visible], vi + 2])
@@ -195,7 +227,8 @@ def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
     return nodes[route]
 
 
-def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -> list[int] | None:
+def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray,
+                checkpoint: Checkpoint = no_checkpoint) -> list[int] | None:
     """Shortest route from node 0 to node 1 over the free ones of the candidate edges
     i[e] – j[e] (undirected, unchecked), checking edges only when a shortest route uses them;
     node indices, or None when no route of free edges exists. nodes (N, 2)."""
@@ -214,7 +247,9 @@ def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -
     checked = np.zeros(count, bool)
     n_checked = 0                                        # checked.sum()
     scanned = 0                                          # graph entries Dijkstra has scanned
-    while True:
+    # Each round checks at least one edge for good, so there are at most count + 1 rounds.
+    for _ in range(count + 1):
+        checkpoint()
         dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
         scanned += 2 * count
         if not np.isfinite(dist[1]):
@@ -232,6 +267,7 @@ def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray) -
         blocked = todo[~world.chords_free(nodes[i[todo]], nodes[j[todo]])]
         graph.data[slot[blocked]] = np.inf
         graph.data[slot[blocked + count]] = np.inf
+    return None
 
 
 def _walk_back(pred: np.ndarray, target: int) -> list[int]:
@@ -242,7 +278,8 @@ def _walk_back(pred: np.ndarray, target: int) -> list[int]:
 
 
 def safest_path(world: World, start: np.ndarray, goal: np.ndarray, cells: int = 20,
-                max_cells: int = 640) -> np.ndarray | None:
+                max_cells: int = 640, *, checkpoint: Checkpoint = no_checkpoint
+                ) -> np.ndarray | None:
     """A path that keeps (nearly) the largest possible clearance, (N, 2), or None.
 
     Args:
@@ -251,6 +288,7 @@ def safest_path(world: World, start: np.ndarray, goal: np.ndarray, cells: int = 
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     while cells <= max_cells:
+        checkpoint()
         path = _grid_safest_path(world, start, goal, cells)
         if path is not None and world.path_free(path):
             return _shortcut_keeping_clearance(world, path)
@@ -259,13 +297,15 @@ def safest_path(world: World, start: np.ndarray, goal: np.ndarray, cells: int = 
 
 
 def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_tol: float = 1e-3,
-                         quad_segs: int = 4):
+                         quad_segs: int = 4, *, checkpoint: Checkpoint = no_checkpoint):
     """The largest clearance c any start → goal path can keep, and the region it moves in.
 
     c is the largest value for which start and goal stay in one connected part of the free
-    space eroded by c (``free.buffer(-c)``), found by bisection to ``rel_tol`` relative; it
-    never exceeds the clearance of start or goal. Returns (c, region) where region is the
-    eroded component holding both at c·(1 − rel_tol), or None when c is 0.
+    space eroded by c (``free.buffer(-c)``), found by bisection to ``rel_tol`` relative (at
+    most :data:`_MAX_BISECTIONS` steps: when even the slightest erosion separates start and
+    goal, c comes out as 0); it never exceeds the clearance of start or goal. Returns
+    (c, region) where region is the eroded component holding both at c·(1 − rel_tol), or None
+    when c is 0. ``checkpoint`` is called before every erosion.
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     s, g = shapely.Point(start), shapely.Point(goal)
@@ -279,17 +319,23 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
 
     hi = float(world.point_clearance(np.array([start, goal])).min())
     lo = 0.0
+    checkpoint()
     if hi > 0 and component(hi) is not None:
         lo = hi
     else:
-        while hi - lo > rel_tol * hi:
+        for _ in range(_MAX_BISECTIONS):
+            if not hi - lo > rel_tol * hi:
+                break
+            checkpoint()
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if component(mid) is not None else (lo, mid)
     margin = lo * (1 - rel_tol)
+    checkpoint()
     return lo, (component(margin) if margin > 0 else None)
 
 
-def widest_path(world: World, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+def widest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
+                checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
     """The shortest of the paths that keep the largest possible clearance, (N, 2) float64.
 
     An alternative to :func:`safest_path` (beyond the paper): the exact shortest path inside
@@ -300,12 +346,12 @@ def widest_path(world: World, start: np.ndarray, goal: np.ndarray) -> np.ndarray
     Raises:
         NoValidPathError: start and goal are not connected.
     """
-    _, region = clearance_bottleneck(world, start, goal)
+    _, region = clearance_bottleneck(world, start, goal, checkpoint=checkpoint)
     if region is not None:
-        path = shortest_path(World(region), start, goal, lazy=True)
+        path = shortest_path(World(region), start, goal, lazy=True, checkpoint=checkpoint)
         if world.path_free(path):
             return path
-    return shortest_path(world, start, goal)
+    return shortest_path(world, start, goal, checkpoint=checkpoint)
 
 
 def _grid_safest_path(world: World, start, goal, cells: int) -> np.ndarray | None:
