@@ -16,13 +16,18 @@ Three formats, told apart by content (not by file extension):
   with value >= 65 (and unknown cells unless ``unknown_is_obstacle=False``) into obstacles.
 
 Every malformed input raises :class:`~moea_planner.core.errors.InvalidMapError` whose message
-starts with the file name and names the offending key, line or value.
+starts with the file name and names the offending key, line or value. That includes input
+beyond the limits: coordinates beyond ±:data:`~moea_planner.core.world.COORDINATE_LIMIT`
+(1e12 map units), images of more than :data:`MAX_IMAGE_PIXELS` (64 000 000) pixels (refused
+from the header, before decoding), documents nested too deeply for the parsers.
 """
 from __future__ import annotations
 
 import json
 import math
 import re
+import reprlib
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,8 +36,8 @@ import yaml
 from PIL import Image, UnidentifiedImageError
 
 from .core.errors import InvalidMapError
-from .core.occupancy import grid_world
-from .core.world import World
+from .core.occupancy import MAX_GRID_CELLS, grid_world
+from .core.world import COORDINATE_LIMIT, World
 
 #: Directory of the maps bundled with the package.
 DATA_DIR = Path(__file__).resolve().parent / "data"
@@ -51,6 +56,22 @@ _CTU_TAGS = ("SCALE", "BORDER", "OBSTACLE")
 _OCCUPIED_THRESHOLD = 65
 #: GraphicsMagick (which nav2's map_io uses) stores channels as 16-bit quanta.
 _QUANTUM_MAX = 65535.0
+#: Largest image read, pixels: :data:`~moea_planner.core.occupancy.MAX_GRID_CELLS`
+#: (64 000 000 = 8000 x 8000, four times the 4000 x 4000 benchmark maps), checked from the
+#: header before any pixel is decoded. It is below Pillow's default decompression-bomb
+#: threshold (``PIL.Image.MAX_IMAGE_PIXELS`` = 89 478 485, which this module leaves alone),
+#: so Pillow does not warn about an image this module accepts.
+MAX_IMAGE_PIXELS = MAX_GRID_CELLS
+#: Bytes of an image file searched for its PNM header (comments included).
+_IMAGE_HEAD_BYTES = 1 << 20
+_PNM_KINDS = {b"P1": "PBM", b"P2": "PGM", b"P3": "PPM", b"P4": "PBM", b"P5": "PGM", b"P6": "PPM",
+              b"Pf": "PFM"}
+#: One PNM header field after optional whitespace and ``#`` comments.
+_PNM_FIELD = re.compile(rb"(?:\s+|#[^\r\n]*)*([^\s#]*)")
+#: Short reprs in messages: a huge or deeply nested value (a YAML alias bomb) stays one line.
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 3, 8, 8, 8
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 80, 80, 40
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,7 +114,10 @@ def load_map(path: str | Path, *, robot_radius: float | None = None,
 
     Raises:
         InvalidMapError: missing or unreadable file, unknown format, syntax error, missing
-            key, wrong type or value (the message names the file and the key or line).
+            key, wrong type or value (the message names the file and the key or line); also a
+            coordinate beyond ±1e12 map units (:data:`~moea_planner.core.world.COORDINATE_LIMIT`),
+            a robot_radius above half the workspace's smaller side, an image of more than
+            :data:`MAX_IMAGE_PIXELS` pixels or with a bad header, a document nested too deeply.
     """
     if robot_radius is not None:
         robot_radius = _number(robot_radius, "robot_radius argument", minimum=0.0)
@@ -143,7 +167,9 @@ def load_map(path: str | Path, *, robot_radius: float | None = None,
 
 # ---------------------------------------------------------------------------- parsing
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate mapping keys (PyYAML silently keeps the last)."""
+    """SafeLoader that rejects duplicate mapping keys (PyYAML silently keeps the last) and
+    reports a scalar it cannot convert as InvalidMapError with its line (see
+    :func:`_checked_scalar`)."""
 
 
 def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False):
@@ -161,6 +187,28 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
                                  _construct_unique_mapping)
 
 
+def _checked_scalar(kind: str, convert):
+    """PyYAML's constructor of ``!!kind`` scalars, with its failures on a malformed scalar as
+    InvalidMapError: ValueError (``2001-13-45`` read as a date, an integer of more than 4300
+    digits, ``!!int abc``), OverflowError, and, for explicitly tagged scalars the resolver never
+    matched, KeyError (``!!bool x``), IndexError (``!!int ""``), AttributeError
+    (``!!timestamp x``)."""
+    def construct(loader: _UniqueKeyLoader, node: yaml.ScalarNode):
+        try:
+            return convert(loader, node)
+        except (ValueError, OverflowError, KeyError, IndexError, AttributeError) as exc:
+            detail = f": {exc}" if isinstance(exc, (ValueError, OverflowError)) else ""
+            raise InvalidMapError(f"line {node.start_mark.line + 1}: cannot read "
+                                  f"{_SHORT.repr(node.value)} as a YAML {kind}{detail}") from exc
+    return construct
+
+
+for _kind in ("bool", "int", "float", "timestamp"):
+    _UniqueKeyLoader.add_constructor(
+        f"tag:yaml.org,2002:{_kind}",
+        _checked_scalar(_kind, getattr(yaml.constructor.SafeConstructor, f"construct_yaml_{_kind}")))
+
+
 def _unique_json_object(pairs: list) -> dict:
     doc = {}
     for key, value in pairs:
@@ -172,16 +220,22 @@ def _unique_json_object(pairs: list) -> dict:
 
 def _parse_document(text: str, file: Path) -> dict:
     doc = None
-    if text.lstrip().startswith("{"):
+    if text.lstrip().startswith(("{", "[")):
         try:
             doc = json.loads(text, object_pairs_hook=_unique_json_object)
         except json.JSONDecodeError as exc:
             json_error = exc
-            try:                                  # a YAML flow mapping also starts with "{"
+            try:                                  # a YAML flow mapping / sequence too
                 doc = yaml.load(text, Loader=_UniqueKeyLoader)
-            except yaml.YAMLError:
+            except (yaml.YAMLError, RecursionError):
                 raise InvalidMapError(f"{file}: JSON syntax error at line {json_error.lineno}, "
                                       f"column {json_error.colno}: {json_error.msg}") from json_error
+        except RecursionError:
+            raise InvalidMapError(_too_deep(text, file, "JSON")) from None
+        except InvalidMapError:
+            raise
+        except ValueError as exc:     # not a syntax error: an integer of more than 4300 digits
+            raise InvalidMapError(f"{file}: JSON value cannot be read: {exc}") from exc
     else:
         try:
             doc = yaml.load(text, Loader=_UniqueKeyLoader)
@@ -190,12 +244,30 @@ def _parse_document(text: str, file: Path) -> dict:
             where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
             problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
             raise InvalidMapError(f"{file}: YAML syntax error{where}: {problem}") from exc
+        except RecursionError:
+            raise InvalidMapError(_too_deep(text, file, "YAML")) from None
     if doc is None:
         raise InvalidMapError(f"{file}: the map file is empty")
     if not isinstance(doc, dict):
         raise InvalidMapError(
             f"{file}: expected a mapping of keys at the top level, got a {type(doc).__name__}")
     return doc
+
+
+def _too_deep(text: str, file: Path, kind: str) -> str:
+    """The message for a document whose nesting exhausted the parser's recursion (PyYAML and
+    json recurse once per level). The depth shown counts brackets, strings included; it is
+    only given when brackets explain the failure (block YAML nests by indentation)."""
+    data = text.encode("utf-8", "replace")
+    depth = deepest = 0
+    for start in range(0, len(data), 1 << 20):     # 1 MiB at a time: a bounded temporary
+        codes = np.frombuffer(data, np.uint8, count=min(1 << 20, len(data) - start), offset=start)
+        running = depth + np.cumsum((codes == ord("[")).astype(np.int64) + (codes == ord("{"))
+                                    - (codes == ord("]")) - (codes == ord("}")))
+        deepest, depth = max(deepest, int(running.max())), int(running[-1])
+    nested = f" ({deepest:,} levels of [ and {{)" if deepest > 100 else ""
+    return (f"{file}: {kind} nested too deeply to parse{nested}; a map needs at most 6 levels "
+            "of lists and mappings")
 
 
 def _looks_like_ctu(text: str) -> bool:
@@ -211,7 +283,9 @@ def _describe(value) -> str:
     if isinstance(value, str) and re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+", value.strip()):
         return (f"the string {value!r} (YAML 1.1 reads exponent numbers without a decimal "
                 "point as text: write 1.0e3, not 1e3)")
-    return f"{value!r} ({type(value).__name__})"
+    if isinstance(value, int) and value.bit_length() > 128:   # repr() refuses > 4300 digits
+        return f"an integer of {value.bit_length()} bits (int)"
+    return f"{_SHORT.repr(value)} ({type(value).__name__})"
 
 
 def _is_number(value) -> bool:
@@ -222,7 +296,10 @@ def _number(value, key: str, *, minimum: float | None = None, maximum: float | N
             strict_minimum: bool = False) -> float:
     if not _is_number(value):
         raise InvalidMapError(f"{key} must be a number, got {_describe(value)}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:                           # an integer beyond the float range
+        raise InvalidMapError(f"{key} must be finite, got {_describe(value)}") from None
     if not math.isfinite(value):
         raise InvalidMapError(f"{key} must be finite, got {value!r}")
     if minimum is not None and (value < minimum or (strict_minimum and value == minimum)):
@@ -233,9 +310,15 @@ def _number(value, key: str, *, minimum: float | None = None, maximum: float | N
 
 
 def _point(value, key: str, size: int = 2) -> np.ndarray:
+    """``size`` coordinates, each finite and within ±COORDINATE_LIMIT (as World requires)."""
     if not isinstance(value, (list, tuple)) or len(value) != size:
         raise InvalidMapError(f"{key} must be a list of {size} numbers, got {_describe(value)}")
-    return np.array([_number(v, f"{key}[{k}]") for k, v in enumerate(value)], dtype=float)
+    point = np.array([_number(v, f"{key}[{k}]") for k, v in enumerate(value)], dtype=float)
+    for k, v in enumerate(point):
+        if abs(v) > COORDINATE_LIMIT:
+            raise InvalidMapError(f"{key}[{k}] is {v:g}, beyond the coordinate limit "
+                                  f"±{COORDINATE_LIMIT:g} map units")
+    return point
 
 
 def _ring_coordinates(value, key: str) -> list[list[float]]:
@@ -322,15 +405,19 @@ def _load_ctu(text: str, file: Path, robot_radius: float | None) -> MapSpec:
         except ValueError:
             raise InvalidMapError(f"line {number}: expected numbers, got {line!r}") from None
         kind = blocks[-1][0]
+        owner = (f"obstacle {sum(b[0] == 'OBSTACLE' for b in blocks) - 1}"
+                 if kind == "OBSTACLE" else f"the [{kind}] block")
         if not all(math.isfinite(v) for v in values):
-            owner = (f"obstacle {sum(b[0] == 'OBSTACLE' for b in blocks) - 1}"
-                     if kind == "OBSTACLE" else f"the [{kind}] block")
             raise InvalidMapError(f"line {number}: non-finite coordinate "
                                   f"{next(v for v in values if not math.isfinite(v))!r} of {owner} "
                                   f"in {line!r}")
         expected = 1 if kind == "SCALE" else 2
         if len(values) != expected:
             raise InvalidMapError(f"line {number}: a [{kind}] line holds {expected} number(s), got {line!r}")
+        far = [v for v in values if abs(v) > COORDINATE_LIMIT]
+        if far and kind != "SCALE":             # the scale is ignored, any finite one will do
+            raise InvalidMapError(f"line {number}: coordinate {far[0]:g} of {owner} is beyond the "
+                                  f"limit ±{COORDINATE_LIMIT:g} map units")
         blocks[-1][2].append(values)
     borders = [b for b in blocks if b[0] == "BORDER"]
     if not borders:
@@ -379,13 +466,17 @@ def _load_map_server(doc: dict, file: Path, robot_radius: float | None,
         image_path = file.parent / image_path
     if not image_path.is_file():
         raise InvalidMapError(f"image file {image_path} (key 'image': {image!r}) not found")
-    channels, alpha = _read_image(image_path)
-    data = occupancy_from_pixels(channels, alpha, mode=mode, negate=negate,
-                                 occupied_thresh=occupied, free_thresh=free)
-    world = grid_world(np.flipud(data), resolution, (x0, y0), yaw=yaw,
-                       occupied_threshold=_OCCUPIED_THRESHOLD,
-                       unknown_is_obstacle=unknown_is_obstacle,
-                       robot_radius=0.0 if robot_radius is None else robot_radius)
+    try:
+        channels, alpha = _read_image(image_path)
+        data = occupancy_from_pixels(channels, alpha, mode=mode, negate=negate,
+                                     occupied_thresh=occupied, free_thresh=free)
+        world = grid_world(np.flipud(data), resolution, (x0, y0), yaw=yaw,
+                           occupied_threshold=_OCCUPIED_THRESHOLD,
+                           unknown_is_obstacle=unknown_is_obstacle,
+                           robot_radius=0.0 if robot_radius is None else robot_radius)
+    except MemoryError:     # an image within MAX_IMAGE_PIXELS on a machine short of memory
+        raise InvalidMapError(f"image file {image_path}: not enough memory to turn its pixels "
+                              "into a map") from None
     return MapSpec(world, None, None, file.stem, file, "map_server")
 
 
@@ -395,9 +486,25 @@ def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
 
     Row 0 is the image's top row. Grey images have one channel; palette and bilevel images are
     expanded as GraphicsMagick reads them.
+
+    An image of more than :data:`MAX_IMAGE_PIXELS` pixels is refused before any pixel is
+    decoded: from this module's own reading of the header for PNM (PBM/PGM/PPM), PNG and BMP
+    files, from Pillow's lazily opened header for other formats. For those, Pillow's own
+    decompression-bomb check runs first while opening: beyond twice its
+    ``PIL.Image.MAX_IMAGE_PIXELS`` it raises (reported here as too large), between once and
+    twice it warns before this module refuses the image.
     """
     try:
+        with path.open("rb") as fp:
+            head = fp.read(_IMAGE_HEAD_BYTES)
+    except OSError as exc:
+        raise InvalidMapError(f"image file {path} cannot be read: {exc.strerror or exc}") from exc
+    size = _header_size(path, head)
+    if size is not None:
+        _check_pixel_count(path, *size)
+    try:
         with Image.open(path) as img:
+            _check_pixel_count(path, *img.size)
             img.load()
             mode = img.mode
             if mode == "P":
@@ -410,8 +517,17 @@ def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
                 img = img.convert("LA" if mode == "L" else "RGBA")
             mode = img.mode
             pixels = np.asarray(img)
+    except InvalidMapError:
+        raise
     except UnidentifiedImageError:
         raise InvalidMapError(f"image file {path} is not a readable image (PGM, PNG or BMP expected)") from None
+    except Image.DecompressionBombError as exc:
+        raise InvalidMapError(f"image file {path} is too large ({exc}); at most "
+                              f"{MAX_IMAGE_PIXELS:,} pixels are read") from None
+    except (ValueError, SyntaxError) as exc:
+        # ValueError: Pillow's PNM reader (a bad header field or pixel token); SyntaxError:
+        # its PNG reader on a broken chunk found while decoding.
+        raise InvalidMapError(f"image file {path} has bad image data: {_pillow_message(exc)}") from None
     except OSError as exc:
         raise InvalidMapError(f"image file {path} cannot be read: {exc}") from exc
     if mode in ("I;16", "I;16B", "I;16L", "I"):
@@ -427,6 +543,59 @@ def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     if mode in ("LA", "RGBA"):
         return quanta[..., :-1], quanta[..., -1]
     return quanta, None
+
+
+def _header_size(path: Path, head: bytes) -> tuple[int, int] | None:
+    """(width, height) declared by the header of a PNM, PNG or BMP file; None for another
+    format (Pillow reads its header). A malformed PNM header raises InvalidMapError naming
+    the field, where Pillow would raise a bare ValueError."""
+    magic = head[:2]
+    if magic in _PNM_KINDS and head[2:3].isspace():
+        kind = _PNM_KINDS[magic]
+        extra = {b"P1": (), b"P4": (), b"Pf": ("scale",)}.get(magic, ("maxval",))
+        values, pos = {}, 2
+        for field in ("width", "height", *extra):
+            match = _PNM_FIELD.match(head, pos)
+            token, pos = match.group(1), match.end()
+            if not token:
+                raise InvalidMapError(f"image file {path}: the {kind} header ends before its {field}")
+            if field == "scale":                    # PFM: a float, left to Pillow
+                break
+            shown = token[:20].decode("latin-1") + ("..." if len(token) > 20 else "")
+            if not token.isdigit() or len(token) > 18:
+                raise InvalidMapError(f"image file {path}: bad {kind} header: {field} must be "
+                                      f"a positive integer, got {shown!r}")
+            values[field] = int(token)
+            if field == "maxval" and not 1 <= values[field] <= 65535:
+                raise InvalidMapError(f"image file {path}: bad {kind} header: maxval must be in "
+                                      f"1..65535, got {values[field]}")
+            if field != "maxval" and values[field] == 0:
+                raise InvalidMapError(f"image file {path}: bad {kind} header: {field} must be "
+                                      "a positive integer, got 0")
+        return values["width"], values["height"]
+    if head.startswith(b"\x89PNG\r\n\x1a\n") and head[12:16] == b"IHDR" and len(head) >= 24:
+        return struct.unpack(">II", head[16:24])
+    if head.startswith(b"BM") and len(head) >= 26:
+        if struct.unpack("<I", head[14:18])[0] == 12:        # OS/2 BITMAPCOREHEADER
+            width, height = struct.unpack("<HH", head[18:22])
+        else:
+            width, height = struct.unpack("<ii", head[18:26])
+        return abs(width), abs(height)                     # a negative height is top-down
+    return None
+
+
+def _check_pixel_count(path: Path, width: int, height: int) -> None:
+    if width * height > MAX_IMAGE_PIXELS:
+        raise InvalidMapError(f"image file {path} declares {width} x {height} = {width * height:,} "
+                              f"pixels, more than the limit of {MAX_IMAGE_PIXELS:,}")
+
+
+def _pillow_message(exc: Exception) -> str:
+    """Pillow's message, whose argument is sometimes bytes (b"Token too long ..."), cut to
+    one readable line."""
+    text = exc.args[0] if exc.args else exc
+    text = text.decode("latin-1") if isinstance(text, bytes) else str(text)
+    return text if len(text) <= 200 else text[:200] + "..."
 
 
 def occupancy_from_pixels(channels: np.ndarray, alpha: np.ndarray | None, *, mode: str = "trinary",

@@ -252,6 +252,8 @@ def assert_one_error_line(err, pattern):
     (["--frobnicate"], r"unrecognized arguments: --frobnicate"),
     (["--plot", "out.xyz"], r"--plot 'out.xyz': unsupported image format '.xyz'"),
     (["--robot-radius", "60"], r"map\.yaml: robot_radius 60 leaves no free space"),
+    (["--robot-radius", "1e308"], r"map\.yaml: robot_radius 1e\+308 leaves no free space inside the "
+                                  r"border \(it exceeds half the border's smaller side, 50;"),
 ])
 def test_bad_input_exits_2_with_one_line(map_file, argv, pattern):
     code, out, err = run(map_file, *FAST, *argv)
@@ -273,6 +275,50 @@ def test_unparsable_map_file(tmp_path):
     code, _, err = run(bad)
     assert code == 2
     assert_one_error_line(err, r"bad\.yaml: YAML syntax error at line \d+")
+
+
+MAP_SERVER_YAML = ("image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                   "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+
+
+@pytest.mark.parametrize("files, pattern", [
+    pytest.param({"map.json": "[" * 100_000},
+                 r"map\.json: JSON nested too deeply to parse \(100,000 levels of \[ and \{\)", id="json-deep"),
+    pytest.param({"map.yaml": MAP_SERVER_YAML, "m.pgm": b"P5\n200 abc\n255\n" + b"\xfe" * 64},
+                 r"map\.yaml: image file .*m\.pgm: bad PGM header: height must be a positive integer, "
+                 r"got 'abc'$", id="pgm-height-abc"),
+    pytest.param({"map.yaml": MAP_SERVER_YAML, "m.pgm": b"P2\n2 2\n255\n254 254 x 254\n"},
+                 r"m\.pgm has bad image data: invalid literal for int\(\) with base 10: b'x'$",
+                 id="plain-pgm-pixel-x"),
+    pytest.param({"map.yaml": MAP_SERVER_YAML, "m.pgm": b"P5\n2 2\n0\n" + bytes(4)},
+                 r"m\.pgm: bad PGM header: maxval must be in 1\.\.65535, got 0$", id="pgm-maxval-0"),
+    pytest.param({"map.yaml": MAP_SERVER_YAML, "m.pgm": b"P5\n2 2\n70000\n" + bytes(8)},
+                 r"m\.pgm: bad PGM header: maxval must be in 1\.\.65535, got 70000$", id="pgm-maxval-70000"),
+    pytest.param({"map.yaml": MAP_SERVER_YAML, "m.pgm": b"P5\n100000 100000\n255\n" + bytes(64)},
+                 r"m\.pgm declares 100000 x 100000 = 10,000,000,000 pixels, more than the limit of "
+                 r"64,000,000$", id="pgm-100000-squared"),
+    pytest.param({"map.yaml": MAP_SERVER_YAML.replace("m.pgm", "m.png"),
+                  "m.png": b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\x00\x01\x86\xa0\x00\x01\x86\xa0"
+                           b"\x08\x00\x00\x00\x00" + bytes(4)},
+                 r"m\.png declares 100000 x 100000 = 10,000,000,000 pixels, more than the limit", id="png-100000-squared"),
+    pytest.param({"map.yaml": "bounds: [0, 0, 1.0e+308, 1.0e+308]\nstart: [1, 1]\ngoal: [2, 2]\n"},
+                 r"map\.yaml: bounds\[2\] is 1e\+308, beyond the coordinate limit ±1e\+12 map units$",
+                 id="yaml-bounds-1e308"),
+    pytest.param({"map.json": '{"bounds": [0, 0, 1e308, 1e308], "start": [1, 1], "goal": [2, 2]}'},
+                 r"map\.json: bounds\[2\] is 1e\+308, beyond the coordinate limit ±1e\+12 map units$",
+                 id="json-bounds-1e308"),
+])
+def test_malformed_map_contents_exit_2_with_one_line(tmp_path, files, pattern):
+    # Each of these used to end in a traceback (RecursionError, ValueError from Pillow,
+    # DecompressionBombError, or NaN from 1e308 bounds once planning started).
+    for name, content in files.items():
+        if isinstance(content, bytes):
+            (tmp_path / name).write_bytes(content)
+        else:
+            (tmp_path / name).write_text(content)
+    code, out, err = run(tmp_path / next(iter(files)), *FAST, "--start", 0.5, 0.5, "--goal", 1, 1)
+    assert code == 2 and out == ""
+    assert_one_error_line(err, pattern)
 
 
 def test_start_from_the_map_inside_an_obstacle_names_the_map_and_the_flag(tmp_path):

@@ -1,8 +1,10 @@
 """Map loading: the three formats, the bundled maps, map_server pixel semantics, bad input."""
 import json
 import os
+import struct
 import subprocess
 import sys
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +14,8 @@ from PIL import Image
 from moea_planner.core.errors import InvalidMapError
 from moea_planner.core.world import MapWarning
 from moea_planner import maps as maps_module
+from moea_planner.core import occupancy as occupancy_module
+from moea_planner.core.occupancy import grid_world, occupancy_to_polygons
 from moea_planner.maps import BUNDLED_MAPS, MapSpec, bundled_map, load_map, occupancy_from_pixels
 
 REPO = Path(__file__).resolve().parents[1]
@@ -299,12 +303,63 @@ def test_device_and_oversized_files_are_not_read(tmp_path, monkeypatch):
     ("bounds: [0, 0, 9, 9]\nrobot_radius: 5\n", "leaves no free space"),
     ("bounds: [0, 0, 9, 9]\nname: 3\n", "name must be a non-empty string"),
     ("border: [[0, 0], [1, 1], [0, 0]]\n", "border needs at least 3 distinct vertices, got 2"),
+    # Beyond the coordinate limit: 1e308 bounds overflowed the extent's area to inf and the
+    # seeding's free fraction to NaN ("cannot convert float NaN to integer").
+    ("bounds: [0, 0, 1.0e+308, 1.0e+308]\n", r"bounds\[2\] is 1e\+308, beyond the coordinate limit "
+                                            r"±1e\+12 map units"),
+    ("{\"bounds\": [0, 0, 1e308, 1e308]}", r"bounds\[2\] is 1e\+308, beyond the coordinate limit"),
+    ("bounds: [0, 0, 9, 9]\nobstacles:\n  - [[1, 1], [1.0e+13, 1], [1, 2]]\n",
+     r"obstacles\[0\] vertex 1\[0\] is 1e\+13, beyond the coordinate limit ±1e\+12"),
+    ("bounds: [0, 0, 9, 9]\nstart: [-2.0e+12, 1]\n", r"start\[0\] is -2e\+12, beyond the coordinate limit"),
+    # A huge radius buffered the obstacles into NaN (GEOSException from buffer).
+    ("bounds: [0, 0, 9, 9]\nobstacles: [[[1, 1], [2, 1], [2, 2]]]\nrobot_radius: 1.0e+308\n",
+     r"robot_radius 1e\+308 leaves no free space inside the border \(it exceeds half the border's "
+     r"smaller side, 4\.5"),
+    # An integer beyond the float range (OverflowError from float()).
+    ("bounds: [0, 0, 1" + "0" * 400 + ", 1]\n", r"bounds\[2\] must be finite, got an integer of 1329 bits"),
+    # Scalars PyYAML's constructors cannot convert (ValueError, or KeyError, IndexError,
+    # AttributeError for explicit tags), named with their line.
+    ("name: x\nbounds: 2001-13-45\n", r"line 2: cannot read '2001-13-45' as a YAML timestamp: month must "
+                                      r"be in 1\.\.12"),
+    ("bounds: [0, 0, !!int x1, 1]\n", r"line 1: cannot read 'x1' as a YAML int: invalid literal for int\(\)"),
+    ("bounds: [0, 0, 1, 1]\nname: !!bool x\n", r"line 2: cannot read 'x' as a YAML bool$"),
+    ("bounds: [0, 0, !!float '', 1]\n", r"line 1: cannot read '' as a YAML float$"),
+    ("bounds: [0, 0, 1, 1]\ndescription: !!timestamp soon\n", r"line 2: cannot read 'soon' as a YAML timestamp$"),
+    ("{\"bounds\": [0, 0, " + "1" * 5000 + ", 1]}", r"JSON value cannot be read: Exceeds the limit \(4300 digits\)"),
 ])
 def test_bad_polygon_and_yaml_files(tmp_path, text, match):
     path = write(tmp_path / "bad.yaml", text)
     with pytest.raises(InvalidMapError, match=match) as info:
         load_map(path)
     assert str(info.value).startswith(str(path.resolve()))          # every message names the file
+
+
+@pytest.mark.parametrize("text, match", [
+    pytest.param("[" * 100_000, r"JSON nested too deeply to parse \(100,000 levels of \[ and \{\); "
+                                r"a map needs at most 6 levels", id="json-100000-brackets"),
+    pytest.param("{\"a\": " * 100_000, r"JSON nested too deeply to parse \(100,000 levels",
+                 id="json-100000-objects"),
+    pytest.param("bounds: " + "[" * 100_000, r"YAML nested too deeply to parse \(100,000 levels",
+                 id="yaml-flow-100000-brackets"),
+    pytest.param("a:\n" + "".join(" " * i + "-\n" for i in range(1, 3000)),
+                 r"YAML nested too deeply to parse; a map needs", id="yaml-block-3000-levels"),
+])
+def test_too_deeply_nested_documents(tmp_path, text, match):
+    # The parsers recurse once per level: they used to raise RecursionError.
+    path = write(tmp_path / "deep.json", text)
+    with pytest.raises(InvalidMapError, match=match) as info:
+        load_map(path)
+    assert str(info.value).startswith(str(path.resolve()))
+
+
+def test_a_yaml_alias_bomb_is_described_in_one_short_line(tmp_path):
+    # 19 levels of aliases doubling the list: repr() of it has 2**19 numbers (2**40 at 40
+    # levels would exhaust the memory); the message shows a shortened repr.
+    levels = ", ".join(["&a0 [0, 0]"] + [f"&a{k} [*a{k - 1}, *a{k - 1}]" for k in range(1, 19)])
+    path = write(tmp_path / "bomb.yaml", f"bounds: [{levels}]\n")
+    with pytest.raises(InvalidMapError, match=r"bounds must be a list of 4 numbers, got \[\[0, 0\], ") as info:
+        load_map(path)
+    assert len(str(info.value)) < len(str(path)) + 300
 
 
 @pytest.mark.parametrize("text, match", [
@@ -318,6 +373,10 @@ def test_bad_polygon_and_yaml_files(tmp_path, text, match):
     ("[OBSTACLE]\n0 0\n1 0\n1 1\n", r"no \[BORDER\] block"),
     ("[BORDER]\n0 0\n1 0\n1 1\n[BORDER]\n0 0\n2 0\n2 2\n", r"2 \[BORDER\] blocks \(lines 1, 5\)"),
     ("[BORDER]\n0 0\n1 0\n", r"\[BORDER\] block \(line 1\) needs at least 3 distinct vertices, got 2"),
+    ("[BORDER]\n0 0\n1e308 0\n1 1\n", r"line 3: coordinate 1e\+308 of the \[BORDER\] block is beyond the "
+                                      r"limit ±1e\+12 map units"),
+    ("[BORDER]\n0 0\n9 0\n9 9\n[OBSTACLE]\n1 1\n2 -1e13\n2 2\n",
+     r"line 7: coordinate -1e\+13 of obstacle 0 is beyond the limit"),
 ])
 def test_bad_ctu_files(tmp_path, text, match):
     with pytest.raises(InvalidMapError, match=match):
@@ -371,6 +430,106 @@ def test_map_server_unreadable_images(tmp_path):
     path = map_server_yaml(tmp_path, np.zeros((2, 2), np.uint8), name="black")
     with pytest.raises(InvalidMapError, match="every cell of the 2x2 grid is an obstacle"):
         load_map(path)
+
+
+def png_bytes(width: int, height: int, idat: bytes) -> bytes:
+    """A grey 8-bit PNG whose IHDR declares width x height, with ``idat`` as its only data."""
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0))
+            + chunk(b"IDAT", idat) + chunk(b"IEND", b""))
+
+
+def bmp_bytes(width: int, height: int) -> bytes:
+    """The 54-byte header of an 8-bit BMP declaring width x height, plus a few pixel bytes."""
+    header = struct.pack("<2sIHHI", b"BM", 54 + 16, 0, 0, 54)
+    info = struct.pack("<IiiHHIIiiII", 40, width, height, 1, 8, 0, 16, 2835, 2835, 0, 0)
+    return header + info + bytes(16)
+
+
+_TINY_PIXELS = zlib.compress(b"\x00\xfe\xfe" * 2)
+
+
+@pytest.mark.parametrize("image, match", [
+    # Pillow raised ValueError for these.
+    pytest.param(b"P5\n200 abc\n255\n" + b"\xfe" * 64,
+                 r"m\.pgm: bad PGM header: height must be a positive integer, got 'abc'", id="pgm-height-abc"),
+    pytest.param(b"P2\n2 2\n255\n254 254 x 254\n",
+                 r"m\.pgm has bad image data: invalid literal for int\(\) with base 10: b'x'",
+                 id="plain-pgm-pixel-x"),
+    pytest.param(b"P5\n2 2\n0\n" + bytes(4), r"bad PGM header: maxval must be in 1\.\.65535, got 0",
+                 id="pgm-maxval-0"),
+    pytest.param(b"P5\n2 2\n70000\n" + bytes(8), r"bad PGM header: maxval must be in 1\.\.65535, got 70000",
+                 id="pgm-maxval-70000"),
+    pytest.param(b"P6 # comment\n2 -2\n255\n" + bytes(12),
+                 r"bad PPM header: height must be a positive integer, got '-2'", id="ppm-negative-height"),
+    pytest.param(b"P5\n2 0\n255\n", r"bad PGM header: height must be a positive integer, got 0",
+                 id="pgm-height-0"),
+    pytest.param(b"P5\n2", r"the PGM header ends before its height", id="pgm-truncated-header"),
+    pytest.param(b"P5\n2 2\n00000000255\n" + bytes(4), r"has bad image data: Token too long in file header: "
+                                                      r"00000000255", id="pgm-token-too-long"),
+    # Pillow raised DecompressionBombError while opening; the header alone is read now.
+    pytest.param(b"P5\n100000 100000\n255\n" + bytes(64),
+                 r"m\.pgm declares 100000 x 100000 = 10,000,000,000 pixels, more than the limit of 64,000,000",
+                 id="pgm-100000-squared"),
+    pytest.param(png_bytes(100_000, 100_000, _TINY_PIXELS),
+                 r"m\.pgm declares 100000 x 100000 = 10,000,000,000 pixels, more than the limit", id="png-100000-squared"),
+    pytest.param(bmp_bytes(100_000, -100_000),
+                 r"m\.pgm declares 100000 x 100000 = 10,000,000,000 pixels, more than the limit", id="bmp-100000-squared"),
+    # Pillow's PNG reader raised SyntaxError on a chunk found broken while decoding (IEND cut
+    # off; a chunk of a garbage type follows the unfinished IDAT).
+    pytest.param(png_bytes(2, 2, _TINY_PIXELS[:6])[:-12] + b"\x00\x00\x00\x04\xa2\x1f\xabk" + bytes(8),
+                 r"has bad image data: broken PNG file", id="png-broken-chunk"),
+])
+def test_map_server_malformed_image_headers_and_pixels(tmp_path, image, match):
+    path = map_server_yaml(tmp_path, np.zeros((1, 1), np.uint8))
+    (tmp_path / "m.pgm").write_bytes(image)        # whatever the extension, the content decides
+    with pytest.raises(InvalidMapError, match=match) as info:
+        load_map(path)
+    assert str(info.value).startswith(f"{path.resolve()}: image file {tmp_path / 'm.pgm'}")
+
+
+def test_map_server_pixel_limit_is_checked_before_decoding(tmp_path, monkeypatch):
+    monkeypatch.setattr(maps_module, "MAX_IMAGE_PIXELS", 6)
+    assert load_map(map_server_yaml(tmp_path, np.full((2, 3), 254, np.uint8))).world.bounds == (0, 0, 3, 2)
+    for image_name in ("m.pgm", "m.png", "m.bmp", "m.tiff"):     # own header reading / Pillow's
+        path = map_server_yaml(tmp_path, np.full((3, 3), 254, np.uint8), image_name=image_name)
+        with pytest.raises(InvalidMapError, match=rf"{image_name} declares 3 x 3 = 9 pixels, more than the limit of 6"):
+            load_map(path)
+    def no_decoding(*args, **kwargs):
+        raise AssertionError("pixels decoded")
+    monkeypatch.setattr(maps_module.Image, "open", no_decoding)
+    with pytest.raises(InvalidMapError, match="declares 3 x 3 = 9 pixels"):
+        load_map(map_server_yaml(tmp_path, np.full((3, 3), 254, np.uint8)))
+
+
+def test_map_server_grid_beyond_the_coordinate_limit(tmp_path):
+    path = map_server_yaml(tmp_path, np.full((2, 2), 254, np.uint8))
+    huge = write(tmp_path / "huge.yaml", path.read_text().replace("resolution: 1.0", "resolution: 1.0e+308"))
+    with pytest.raises(InvalidMapError, match=r"huge\.yaml: the 2 x 2 grid at resolution 1e\+308 from origin "
+                                              r"\(0, 0\) reaches a coordinate of inf, beyond the limit ±1e\+12 m"):
+        load_map(huge)
+    far = write(tmp_path / "far.yaml", path.read_text().replace("origin: [0.0, 0.0, 0.0]",
+                                                                "origin: [-1.0e+13, 0.0, 0.0]"))
+    with pytest.raises(InvalidMapError, match=r"from origin \(-1e\+13, 0\) reaches a coordinate of 1e\+13"):
+        load_map(far)
+
+
+def test_grid_limits_apply_to_occupancy_data_too(monkeypatch):
+    # The same limits guard OccupancyGrid messages (the ROS node calls grid_world directly).
+    monkeypatch.setattr(occupancy_module, "MAX_GRID_CELLS", 12)
+    assert grid_world(np.zeros((3, 4), np.int8), 1.0).bounds == (0, 0, 4, 3)
+    with pytest.raises(InvalidMapError, match=r"the occupancy grid has 4 x 4 = 16 cells, more than the limit of 12"):
+        grid_world(np.zeros((4, 4), np.int8), 1.0)
+    with pytest.raises(InvalidMapError, match=r"4 x 4 = 16 cells"):
+        occupancy_to_polygons(np.zeros((4, 4), bool), 1.0)
+    with pytest.raises(InvalidMapError, match=r"the 3 x 4 grid at resolution 1e\+308 from origin \(0, 0\) "
+                                              r"reaches a coordinate of inf"):
+        grid_world(np.zeros((3, 4), np.int8), 1e308)
+    with pytest.raises(InvalidMapError, match=r"resolution 1 from origin \(0, 1e\+308\) reaches a coordinate of 1e\+308"):
+        occupancy_to_polygons(np.ones((2, 2), bool), 1.0, (0.0, 1e308))
+    with pytest.raises(InvalidMapError, match=r"robot_radius 1e\+308 leaves no free space"):
+        grid_world(np.zeros((3, 4), np.int8), 1.0, robot_radius=1e308)
 
 
 @pytest.mark.parametrize("radius, match", [

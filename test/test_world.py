@@ -4,6 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
+from shapely.geometry import box
 
 from moea_planner.core import (EndpointInvalidError, GoalOccupiedError, GoalOutsideError,
                                InvalidMapError, MapWarning, NoValidPathError, StartOccupiedError,
@@ -139,6 +140,87 @@ def test_obstacles_covering_everything():
         World.from_coordinates([], bounds=[0, 0, 1, 1], robot_radius=2.0)
     with pytest.raises(InvalidMapError, match="robot_radius"):
         World.from_coordinates([], bounds=[0, 0, 1, 1], robot_radius=-1.0)
+
+
+@pytest.mark.parametrize("build, match", [
+    pytest.param(lambda: World(box(0, 0, 10, 10), [box(4, 4, 6, 6)], robot_radius=1e308),
+                 r"robot_radius 1e\+308 leaves no free space inside the border \(it exceeds half the "
+                 r"border's smaller side, 5; bounds \(0\.0, 0\.0, 10\.0, 10\.0\)\)", id="World-1e308"),
+    pytest.param(lambda: World.from_coordinates([[[4, 4], [6, 4], [6, 6]]], bounds=[0, 0, 10, 20],
+                                                robot_radius=1e308),
+                 r"robot_radius 1e\+308 leaves no free space .*smaller side, 5;", id="from_coordinates-1e308"),
+    pytest.param(lambda: World(box(0, 0, 10, 10), robot_radius=5.0 + 1e-12),
+                 r"robot_radius 5 leaves no free space .*smaller side, 5;", id="just-above-half-side"),
+    pytest.param(lambda: World(box(0, 0, 10, 10), robot_radius="1"),
+                 r"robot_radius must be a finite number >= 0, got '1'", id="string"),
+    pytest.param(lambda: World(box(0, 0, 10, 10), robot_radius=10 ** 400),
+                 r"robot_radius must be a finite number >= 0, got an integer beyond the float range",
+                 id="int-beyond-float"),
+])
+def test_a_huge_or_malformed_robot_radius_is_rejected_before_buffering(build, match):
+    # A 1e308 radius used to reach Shapely's buffer, which raised GEOSException (NaN/Inf).
+    with pytest.raises(InvalidMapError, match=match):
+        build()
+
+
+def test_a_robot_radius_up_to_half_the_smaller_side_is_buffered():
+    assert World(box(0, 0, 10, 10), robot_radius=4.9).free.area > 0
+    with pytest.raises(InvalidMapError, match=r"robot_radius 5 leaves no free space inside the border$"):
+        World(box(0, 0, 10, 10), robot_radius=5.0)          # the buffer itself comes out empty
+    with pytest.raises(InvalidMapError, match=r"exceeds half the border's smaller side, 5;"):
+        World(box(0, 0, 10, 30), robot_radius=5.5)
+
+
+@pytest.mark.parametrize("build, match", [
+    pytest.param(lambda: World.from_coordinates([], bounds=[0, 0, 1e308, 1e308]),
+                 r"bounds has a coordinate 1e\+308 beyond the limit ±1e\+12 map units", id="bounds"),
+    pytest.param(lambda: World.from_coordinates([], bounds=[-1e308, -1e308, 1e308, 1e308]),
+                 r"bounds has a coordinate -1e\+308 beyond the limit", id="extent-overflows"),
+    pytest.param(lambda: World.from_coordinates([], border=[[0, 0], [1e13, 0], [0, 1]]),
+                 r"border has a coordinate 1e\+13 beyond the limit", id="border"),
+    pytest.param(lambda: World.from_coordinates([[[1, 1], [2, 1], [2, 2]], [[1, 1], [2, 1], [2, 1.5e12]]],
+                                                bounds=[0, 0, 10, 10]),
+                 r"obstacle 1 has a coordinate 1\.5e\+12 beyond the limit", id="obstacle"),
+    pytest.param(lambda: World.from_coordinates([{"exterior": [[1, 1], [5, 1], [5, 5]],
+                                                  "holes": [[[2, 1.5], [-3e12, 1.5], [4, 4]]]}],
+                                                bounds=[0, 0, 10, 10]),
+                 r"obstacle 0 hole 0 has a coordinate -3e\+12 beyond the limit", id="hole"),
+    pytest.param(lambda: World(box(0, 0, 1e308, 1e308)),
+                 r"the workspace border has a coordinate 1e\+308 beyond the limit ±1e\+12 map units",
+                 id="World-border"),
+    pytest.param(lambda: World(box(0, 0, 10, 10), [box(4, 4, 6, 6), box(1, 1, 2, 2e12)]),
+                 r"obstacle 1 has a coordinate 2e\+12 beyond the limit", id="World-obstacle"),
+    pytest.param(lambda: World(box(0, 0, 10, 10), [box(4, 4, 6, 6), box(1, 1, 2, math.inf)]),
+                 r"obstacle 1 has a non-finite coordinate inf", id="World-obstacle-inf"),
+])
+def test_coordinates_beyond_the_limit_are_rejected(build, match):
+    # 1e308 bounds used to give a World whose area is inf: planning then failed on NaN.
+    with pytest.raises(InvalidMapError, match=match):
+        build()
+
+
+@pytest.mark.parametrize("extent, origin", [(1e-6, 1e6), (1e-6, -1e6), (1e6, 1e6), (1e6, -1e6), (1.0, 0.0)])
+def test_worlds_within_the_coordinate_limit_still_build_and_find_paths(extent, origin):
+    limit = world_module.COORDINATE_LIMIT
+    assert limit == 1e12
+    # Large-but-sane maps keep working, with a radius of 1 % of the extent...
+    x0, y0 = origin, origin
+    world = World.from_coordinates([[[x0 + 0.4 * extent, y0], [x0 + 0.6 * extent, y0],
+                                     [x0 + 0.6 * extent, y0 + 0.3 * extent]]],
+                                   bounds=[x0, y0, x0 + extent, y0 + 0.5 * extent],
+                                   robot_radius=0.01 * extent)
+    s, g = world.check_endpoints((x0 + 0.1 * extent, y0 + 0.1 * extent),
+                                 (x0 + 0.9 * extent, y0 + 0.1 * extent))
+    assert np.isfinite(shortest_path(world, s, g)).all()
+    # ... and so does a world spanning the whole limit; one step beyond is refused.
+    world = World.from_coordinates([[[-0.2 * limit, -limit], [0.2 * limit, -limit], [0.2 * limit, 0.5 * limit],
+                                     [-0.2 * limit, 0.5 * limit]]], bounds=[-limit, -limit, limit, limit],
+                                   robot_radius=1e9)
+    s, g = world.check_endpoints((-0.9 * limit, -0.9 * limit), (0.9 * limit, -0.9 * limit))
+    path = shortest_path(world, s, g)
+    assert np.isfinite(path).all() and independent_path_free(world, path)
+    with pytest.raises(InvalidMapError, match="beyond the limit"):
+        World.from_coordinates([], bounds=[-limit, -limit, limit * (1 + 1e-15), limit])
 
 
 def test_no_warning_for_clean_input():

@@ -42,7 +42,7 @@ from scipy.sparse.csgraph import connected_components, depth_first_order
 from shapely.geometry import Polygon
 
 from .errors import InvalidMapError
-from .world import World
+from .world import COORDINATE_LIMIT, World
 
 # Segment directions, in the column order used for the outgoing-edge table.
 _EAST, _NORTH, _WEST, _SOUTH = 0, 1, 2, 3
@@ -50,6 +50,12 @@ _EAST, _NORTH, _WEST, _SOUTH = 0, 1, 2, 3
 _LEFT_CELL = np.array([[0, 0], [0, -1], [-1, -1], [-1, 0]], dtype=np.int64)
 #: Switches of the saddle pairing before the per-ring fallback takes over (see _segments_and_cycles).
 _BULK_SWITCH_ROUNDS = 4
+#: Largest grid accepted, cells: 8000 x 8000, a 400 m square at 5 cm, four times the
+#: 4000 x 4000 benchmark grids and well above real SLAM maps. Tracing and the World need
+#: tens of bytes per cell in temporary arrays, so a larger grid is most likely a corrupt
+#: header or message, not a map. maps.py applies the same limit to image pixels before
+#: decoding; it is below Pillow's decompression-bomb warning threshold (89 478 485 pixels).
+MAX_GRID_CELLS = 64_000_000
 
 
 def occupancy_to_polygons(occupied: np.ndarray, resolution: float,
@@ -70,10 +76,12 @@ def occupancy_to_polygons(occupied: np.ndarray, resolution: float,
         Empty list for a grid without occupied cells.
 
     Raises:
-        InvalidMapError: ``occupied`` not 2-D / not boolean, bad resolution, origin or yaw.
+        InvalidMapError: ``occupied`` not 2-D / not boolean, more than :data:`MAX_GRID_CELLS`
+            cells, bad resolution, origin or yaw, or a grid reaching beyond
+            ±:data:`~moea_planner.core.world.COORDINATE_LIMIT` metres.
     """
     occupied = _as_bool_grid(occupied)
-    resolution, (x0, y0), yaw = _check_placement(resolution, origin, yaw)
+    resolution, (x0, y0), yaw = _check_placement(resolution, origin, yaw, occupied.shape)
     if not occupied.any():
         return []
     return list(_polygons(occupied, lambda corners: _place(corners, resolution, x0, y0, yaw)))
@@ -99,9 +107,11 @@ def grid_world(data: np.ndarray, resolution: float, origin: Sequence[float] = (0
         are :func:`occupancy_to_polygons` of the obstacle cells.
 
     Raises:
-        InvalidMapError: wrong shape or dtype, a value outside {-1, 0..100} (the first one is
-            named with its cell), bad threshold, resolution, origin, yaw or robot radius, or
-            a grid with no free cell.
+        InvalidMapError: wrong shape or dtype, more than :data:`MAX_GRID_CELLS` cells, a
+            value outside {-1, 0..100} (the first one is named with its cell), bad threshold,
+            resolution, origin, yaw or robot radius, a grid reaching beyond
+            ±:data:`~moea_planner.core.world.COORDINATE_LIMIT` metres, or a grid with no
+            free cell.
     """
     grid = _as_occupancy_values(data)
     if isinstance(occupied_threshold, bool) or not isinstance(occupied_threshold, (int, np.integer)) \
@@ -110,7 +120,7 @@ def grid_world(data: np.ndarray, resolution: float, origin: Sequence[float] = (0
             f"occupied_threshold must be an integer in 1..100, got {occupied_threshold!r}")
     if not isinstance(unknown_is_obstacle, (bool, np.bool_)):
         raise InvalidMapError(f"unknown_is_obstacle must be a bool, got {unknown_is_obstacle!r}")
-    resolution, (x0, y0), yaw = _check_placement(resolution, origin, yaw)
+    resolution, (x0, y0), yaw = _check_placement(resolution, origin, yaw, grid.shape)
     obstacle = grid >= occupied_threshold
     if unknown_is_obstacle:
         obstacle |= grid < 0
@@ -133,7 +143,15 @@ def _as_bool_grid(occupied) -> np.ndarray:
     if arr.dtype != np.bool_:
         raise InvalidMapError(
             f"occupancy_to_polygons expects a bool grid (True = occupied), got dtype {arr.dtype}")
+    _check_cell_count(arr.shape)
     return arr
+
+
+def _check_cell_count(shape: tuple[int, int]) -> None:
+    if shape[0] * shape[1] > MAX_GRID_CELLS:
+        raise InvalidMapError(
+            f"the occupancy grid has {shape[0]} x {shape[1]} = {shape[0] * shape[1]:,} cells, "
+            f"more than the limit of {MAX_GRID_CELLS:,}")
 
 
 def _as_occupancy_values(data) -> np.ndarray:
@@ -146,6 +164,7 @@ def _as_occupancy_values(data) -> np.ndarray:
     if not np.issubdtype(arr.dtype, np.integer):
         raise InvalidMapError(
             f"occupancy data must be integers (-1 unknown, 0..100), got dtype {arr.dtype}")
+    _check_cell_count(arr.shape)
     bad = (arr < -1) | (arr > 100)
     if bad.any():
         r, c = (int(v) for v in np.argwhere(bad)[0])
@@ -155,7 +174,8 @@ def _as_occupancy_values(data) -> np.ndarray:
     return arr
 
 
-def _check_placement(resolution, origin, yaw) -> tuple[float, tuple[float, float], float]:
+def _check_placement(resolution, origin, yaw,
+                     shape: tuple[int, int]) -> tuple[float, tuple[float, float], float]:
     if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.integer, np.floating)):
         raise InvalidMapError(f"resolution must be a number (metres per cell), got {resolution!r}")
     resolution = float(resolution)
@@ -172,7 +192,19 @@ def _check_placement(resolution, origin, yaw) -> tuple[float, tuple[float, float
     if isinstance(yaw, bool) or not isinstance(yaw, (int, float, np.integer, np.floating)) \
             or not math.isfinite(yaw):
         raise InvalidMapError(f"yaw must be a finite number (radians), got {yaw!r}")
-    return resolution, (float(o[0]), float(o[1])), float(yaw)
+    x0, y0, yaw = float(o[0]), float(o[1]), float(yaw)
+    # The World rejects coordinates beyond COORDINATE_LIMIT too, but only after the tracing
+    # has placed every vertex; a resolution of 1e308 would already overflow there.
+    height, width = shape
+    with np.errstate(over="ignore", invalid="ignore"):
+        corners = _place(np.array([[0, 0], [0, width], [height, width], [height, 0]], dtype=np.int64),
+                         resolution, x0, y0, yaw)
+        reach = float(np.abs(corners).max())
+    if not reach <= COORDINATE_LIMIT:       # also catches inf and NaN
+        raise InvalidMapError(
+            f"the {height} x {width} grid at resolution {resolution:g} from origin ({x0:g}, {y0:g}) "
+            f"reaches a coordinate of {reach:g}, beyond the limit ±{COORDINATE_LIMIT:g} m")
+    return resolution, (x0, y0), yaw
 
 
 def _place(corners: np.ndarray, resolution: float, x0: float, y0: float, yaw: float) -> np.ndarray:

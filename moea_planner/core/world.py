@@ -57,6 +57,14 @@ _CORE_HAIR = 1e-6
 #: Free spaces with more vertices than this get no obstacle core (see World._obstacle_core).
 _CORE_MAX_VERTICES = 50_000
 
+#: Largest coordinate magnitude a World accepts, map units (so its extent is below 2e12).
+#: Far beyond any real map (UTM northings stay below 1e7 m, the Earth's circumference is
+#: 4e7 m), yet everything derived from the coordinates stays finite and meaningful: areas and
+#: squared lengths below 1e25, buffers, grid and tile counts from the extent, and float64
+#: still resolves 1e-4 map units there. Beyond it (1e308 bounds, say) extent × factors
+#: overflow to inf and Shapely / the seeding grids produce inf and NaN.
+COORDINATE_LIMIT = 1e12
+
 
 class MapWarning(UserWarning):
     """An input polygon was skipped or repaired (the message says which one and why)."""
@@ -67,7 +75,8 @@ class World:
 
     Build it with :meth:`from_coordinates` (plain coordinate lists, validated) or directly
     from Shapely polygons (``border`` a Polygon, ``obstacles`` an iterable of Polygons, which
-    may have holes). Coordinates are in map units (metres for ROS maps).
+    may have holes). Coordinates are in map units (metres for ROS maps), finite and within
+    ±:data:`COORDINATE_LIMIT`; ``robot_radius`` is at most half the border's smaller side.
 
     Attributes:
         border: the workspace border after shrinking by ``robot_radius``.
@@ -84,14 +93,24 @@ class World:
 
     def __init__(self, border: Polygon, obstacles: Iterable[BaseGeometry] = (),
                  robot_radius: float = 0.0):
-        if not math.isfinite(robot_radius) or robot_radius < 0:
-            raise InvalidMapError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}")
+        robot_radius = _radius(robot_radius)
+        obstacles = tuple(obstacles)
+        _check_coordinates([border], "the workspace border")
+        _check_coordinates(obstacles, "obstacle {}")
         if border.is_empty or border.area <= 0:
             raise InvalidMapError("the workspace border has zero area")
-        self.robot_radius = float(robot_radius)
+        self.robot_radius = robot_radius
         self.bounds = tuple(float(v) for v in border.bounds)
+        half_side = 0.5 * float(self.extent.min())
+        if robot_radius > half_side:
+            # Shrinking by more than the largest inscribed disc's radius (<= half the smaller
+            # side of the bounding box) empties the border; checked before buffering, where a
+            # huge radius (1e308) overflows GEOS into NaN.
+            raise InvalidMapError(
+                f"robot_radius {robot_radius:g} leaves no free space inside the border (it "
+                f"exceeds half the border's smaller side, {half_side:g}; bounds {self.bounds})")
         self.original_border = border
-        self.original_obstacles = tuple(obstacles)
+        self.original_obstacles = obstacles
         if robot_radius > 0:
             inflation = robot_radius * _BUFFER_SCALE
             border = border.buffer(-inflation, quad_segs=_BUFFER_QUAD_SEGS)
@@ -133,12 +152,18 @@ class World:
                 "holes": [[[x, y], ...], ...]}``.
             bounds: ``[xmin, ymin, xmax, ymax]`` of an axis-aligned workspace, or
             border: the vertices ``[[x, y], ...]`` of the border polygon (exactly one of the two).
-            robot_radius: obstacle inflation / border shrink, map units, >= 0.
+            robot_radius: obstacle inflation / border shrink, map units, >= 0 and at most half
+                the border's smaller side (a larger one leaves no free space).
+
+        Every coordinate must be finite with magnitude <= :data:`COORDINATE_LIMIT` (1e12 map
+        units), so the extent stays below 2e12.
 
         Raises:
-            InvalidMapError: non-finite coordinate (naming the obstacle index and value), a bad
-                border or bounds. Degenerate obstacles (< 3 distinct vertices or zero area) are
-                skipped and self-intersecting ones repaired, each with a ``MapWarning``.
+            InvalidMapError: non-finite coordinate or one beyond :data:`COORDINATE_LIMIT`
+                (naming the obstacle index and value), a bad border or bounds, a robot_radius
+                that leaves no free space. Degenerate obstacles (< 3 distinct vertices or zero
+                area) are skipped and self-intersecting ones repaired, each with a
+                ``MapWarning``.
         """
         if (bounds is None) == (border is None):
             raise InvalidMapError("give exactly one of 'bounds' or 'border' for the workspace")
@@ -246,11 +271,14 @@ class World:
         length (:class:`~.boundary_tiles.TiledBoundary`, built on first use): the plain
         boundary's answers, except that where two rings are exactly equally near the critical
         point is the one towards the ring that comes first in the tile's order."""
-        tiled = self.cached("tiled_boundary", lambda: TiledBoundary(self.boundary, self.bounds))
-        lines = shapely.shortest_line(_segments(a, b), tiled.for_segments(a, b))
+        lines = shapely.shortest_line(_segments(a, b), self.tiled_boundary().for_segments(a, b))
         ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)   # [on the segment, on the boundary]
         gap = ends[:, 1] - ends[:, 0]
         return ends[:, 0], np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
+
+    def tiled_boundary(self) -> TiledBoundary:
+        """The boundary's per-tile copies for :meth:`critical_points` (built on first use)."""
+        return self.cached("tiled_boundary", lambda: TiledBoundary(self.boundary, self.bounds))
 
     def check_endpoints(self, start, goal) -> tuple[np.ndarray, np.ndarray]:
         """Validate start and goal; return them as float64 arrays of shape (2,).
@@ -350,7 +378,42 @@ def _finite_array(values, what: str) -> np.ndarray:
     bad = ~np.isfinite(arr)
     if bad.any():
         raise InvalidMapError(f"{what} has a non-finite coordinate {arr[bad][0]!r}")
+    far = np.abs(arr) > COORDINATE_LIMIT
+    if far.any():
+        raise InvalidMapError(f"{what} has a coordinate {float(arr[far][0]):g} beyond the "
+                              f"limit ±{COORDINATE_LIMIT:g} map units")
     return arr
+
+
+def _radius(value) -> float:
+    """robot_radius as a float, or InvalidMapError unless it is a finite real number >= 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidMapError(f"robot_radius must be a finite number >= 0, got {value!r}")
+    try:
+        radius = float(value)
+    except OverflowError:          # a Python int beyond the float range
+        raise InvalidMapError("robot_radius must be a finite number >= 0, got an integer "
+                              "beyond the float range") from None
+    if not math.isfinite(radius) or radius < 0:
+        raise InvalidMapError(f"robot_radius must be a finite number >= 0, got {value!r}")
+    return radius
+
+
+def _check_coordinates(geometries: Sequence[BaseGeometry], what: str) -> None:
+    """Every vertex of the geometries finite and within ±COORDINATE_LIMIT (one vectorised pass);
+    ``what.format(index)`` names the first offending geometry."""
+    if not geometries:
+        return
+    coords, owner = shapely.get_coordinates(np.array(geometries, dtype=object), return_index=True)
+    bad = ~np.isfinite(coords) | (np.abs(coords) > COORDINATE_LIMIT)
+    if bad.any():
+        row = int(np.flatnonzero(bad.any(axis=1))[0])
+        value = float(coords[row][bad[row]][0])
+        name = what.format(int(owner[row]))
+        if not math.isfinite(value):
+            raise InvalidMapError(f"{name} has a non-finite coordinate {value!r}")
+        raise InvalidMapError(f"{name} has a coordinate {value:g} beyond the limit "
+                              f"±{COORDINATE_LIMIT:g} map units")
 
 
 def _ring(coords, what: str) -> np.ndarray:
