@@ -9,13 +9,14 @@ from .errors import (ConfigError, EndpointError, EndpointInvalidError, EndpointO
                      NoValidPathError, PlannerError, StartOccupiedError, StartOutsideError)
 from .objectives import evaluate_path, path_length, path_safety, path_smoothness
 from .pareto import best_compromise, nondominated_mask
+from .preprocessing import Preparation, prepare_world
 from .result import OBJECTIVE_NAMES, PlanResult, Progress
 from .seeding import safest_path, shortest_path
 from .termination import AnyOf, Cancellation, MaxGenerations, MaxTime, Termination
 from .world import MapWarning, World
 
 __all__ = [
-    "plan", "Planner", "Termination", "MaxGenerations", "MaxTime", "Cancellation", "AnyOf",
+    "plan", "Planner", "prepare_world", "Preparation", "Termination", "MaxGenerations", "MaxTime", "Cancellation", "AnyOf",
     "PlannerConfig", "OPERATOR_NAMES", "World", "MapWarning", "PlanResult", "Progress",
     "OBJECTIVE_NAMES", "evaluate_path", "path_length", "path_safety", "path_smoothness",
     "best_compromise", "nondominated_mask", "shortest_path", "safest_path",

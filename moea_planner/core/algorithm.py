@@ -177,10 +177,7 @@ class Planner:
             rep.update(self._evaluated(self._seeds[:1]), rng)
         else:
             rep.update(pop.take(np.nonzero(feasible)[0]), rng)
-        # Cell-centre clearances never change for a map: later plans on it reuse them.
-        grid = world.cached(("safety_grid", config.safety_grid),
-                            lambda: SafetyGrid(world, config.safety_grid))
-        self._operators = paper_operators(config, grid)
+        self._operators = paper_operators(config, SafetyGrid.of(world, config.safety_grid))
         self._pop, self._rep = pop, rep
         self.seed_time_s = self._clock() - self._t0
 

@@ -51,6 +51,12 @@ class SafetyGrid:
         self._best_xy = np.full((stride * stride, 2), np.nan)
         self._best_clear = np.full(stride * stride, np.nan)
 
+    @classmethod
+    def of(cls, world: World, cells: int) -> "SafetyGrid":
+        """The world's grid of ``cells`` × ``cells`` (one per map: cell-centre clearances never
+        change, so later plans on the map reuse them)."""
+        return world.cached(("safety_grid", cells), lambda: cls(world, cells))
+
     def _centres(self, flat: np.ndarray) -> np.ndarray:
         """Centres (N, 2) of cells given by flat index (N,) into the bordered cache."""
         ix, iy = np.divmod(flat, self._stride)

@@ -178,6 +178,12 @@ def _vertex_graph(world: World, checkpoint: Checkpoint = no_checkpoint
     return world.cached("visibility_graph", compute)
 
 
+def warm_seeding(world: World, checkpoint: Checkpoint = no_checkpoint) -> None:
+    """Compute what the seeds need of ``world`` alone (its visibility graph), so that the
+    first plan on it does not."""
+    _vertex_graph(world, checkpoint)
+
+
 def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
                   lazy: bool = False, checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
     """Exact Euclidean shortest collision-free path, (N, 2) float64 (start and goal included).
