@@ -2,9 +2,10 @@
 
 ``Spinner`` spins a MultiThreadedExecutor in a thread the reliable way measured in
 ../shared/ros-wheels.md (spin_once with a stop flag; join; then shutdown). ``Probe`` is the
-test's own node: publishers for every planner input, subscribers recording every output,
-and service clients. Nothing here sleeps: waits are ``threading.Event``/``Condition`` waits
-with a deadline.
+test's own node: publishers for every planner input, subscribers recording every output
+(and the planner's log lines on /rosout), and service clients. ``HeldPlanner`` stands in
+for plan() when a test decides when plans finish. Nothing here sleeps: waits are
+``threading.Event``/``Condition`` waits with a deadline.
 """
 from __future__ import annotations
 
@@ -18,12 +19,14 @@ from moea_planner_interfaces.msg import ParetoSet
 from moea_planner_interfaces.srv import PlanParetoSet
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import Log
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
+from moea_planner.core import plan as core_plan
 from moea_planner.ros.node import PlannerNode, stop_executor
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -102,6 +105,7 @@ class Probe(Node):
 
     def __init__(self, context, planner: str = "planner"):
         super().__init__("probe", context=context)
+        self.planner_name = planner
         self.pub_map = self.create_publisher(OccupancyGrid, "map", LATCHED)
         self.pub_obstacles = self.create_publisher(MarkerArray, "obstacles", 10)
         self.pub_start = self.create_publisher(PoseStamped, "start", 10)
@@ -113,6 +117,10 @@ class Probe(Node):
                                  QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(Path, "plan", self.plans, LATCHED)
         self.create_subscription(MarkerArray, f"{planner}/markers", self.markers, LATCHED)
+        self.logs = Recorder()   # every node's /rosout lines, the planner's earlier ones too
+        self.create_subscription(Log, "/rosout", self.logs,
+                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                                            durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.plan_client = self.create_client(PlanParetoSet, f"{planner}/plan")
         self.get_plan_client = self.create_client(GetPlan, f"{planner}/get_plan")
 
@@ -123,6 +131,16 @@ class Probe(Node):
             "planner subscriptions not discovered"
         assert self.plan_client.wait_for_service(timeout_sec=TIMEOUT)
         assert self.get_plan_client.wait_for_service(timeout_sec=TIMEOUT)
+
+    def log_lines(self, text: str) -> list[Log]:
+        """The planner's log lines received on /rosout so far that contain ``text``."""
+        return [m for m in list(self.logs.messages)
+                if m.name == self.planner_name and text in m.msg]
+
+    def wait_for_log(self, text: str, count: int = 1, timeout: float = TIMEOUT) -> list[Log]:
+        """:meth:`log_lines` once ``count`` of them have arrived (fewer on timeout)."""
+        wait_until(lambda: len(self.log_lines(text)) >= count, timeout)
+        return self.log_lines(text)
 
     def call(self, client, request, timeout: float = TIMEOUT):
         """Call a service and wait for its response (None on timeout)."""
@@ -217,6 +235,26 @@ def blocked_samples(points: np.ndarray, grid: np.ndarray, *, eps: float = 1e-6,
                     and (grid[r, c] >= 65 or grid[r, c] < 0):
                 bad.append(p)
     return np.array(bad)
+
+
+class HeldPlanner:
+    """A ``planner=`` stand-in whose plans end when the test says so.
+
+    Each call records its goal in ``goals`` (a Recorder of (x, y) tuples), then waits until
+    its plan is cancelled (``should_cancel``: preempted, or the node shuts down) or
+    ``release`` is set, and then runs the real plan(), which returns at once as cancelled if
+    it was. Once ``release`` is set, calls run straight through.
+    """
+
+    def __init__(self) -> None:
+        self.goals = Recorder()
+        self.release = threading.Event()
+
+    def __call__(self, world, start, goal, config, *, should_cancel, **kwargs):
+        self.goals(tuple(float(v) for v in goal))
+        while not self.release.wait(0.01) and not should_cancel():
+            pass
+        return core_plan(world, start, goal, config, should_cancel=should_cancel, **kwargs)
 
 
 def make_planner(context, planner=None, **params) -> PlannerNode:

@@ -37,6 +37,9 @@ def test_grid_is_read_as_int8_with_unknown_kept():
     (lambda m: setattr(m.info, "resolution", 0.0), "resolution"),
     (lambda m: setattr(m.info, "width", 39), "1600 cells, expected"),
     (lambda m: setattr(m.info.origin.position, "x", math.inf), "non-finite"),
+    (lambda m: m.data.__setitem__(30 * 40 + 5, 120),
+     r"map value 120 at row 30, column 5 \(data\[1205\]\) is outside -1..100"),
+    (lambda m: m.data.__setitem__(7, -5), r"map value -5 at row 0, column 7 .*; 1 such cells"),
 ])
 def test_bad_grid_message_is_rejected_with_the_value(change, text):
     msg = grid_msg(wall_grid())

@@ -5,6 +5,7 @@ Issue 3 tests (a)-(g). Every node lives in its own rclpy Context; executors spin
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 
@@ -13,17 +14,19 @@ import pytest
 from geometry_msgs.msg import Point, PoseWithCovarianceStamped
 from moea_planner_interfaces.srv import PlanParetoSet
 from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import Log
 from rclpy.parameter import Parameter
 from visualization_msgs.msg import Marker, MarkerArray
 
 from moea_planner.core import evaluate_path, plan
 from moea_planner.core.occupancy import grid_world
-from ros_support import (ORIGIN, RESOLUTION, TIMEOUT, blocked_samples, grid_msg, pose,
-                         poses_xy, wait_until, wall_grid)
+from ros_support import (ORIGIN, RESOLUTION, TIMEOUT, HeldPlanner, blocked_samples, grid_msg,
+                         plan_request, pose, poses_xy, wait_until, wall_grid)
 
 pytestmark = pytest.mark.ros
 Codes = PlanParetoSet.Response
 START, GOAL = (0.0, 1.0), (7.0, 1.0)
+PREEMPTING_GOAL = (2.0, 7.0)
 
 
 def test_topics_map_start_goal_publish_every_output(ros_graph):
@@ -297,3 +300,146 @@ def test_request_is_answered_even_if_the_plan_ignores_cancel(ros_graph):
     finally:
         release.set()
     assert wait_until(lambda: not planner.worker.is_alive())
+
+
+# ----------------------------------------------------------------------- issue 21
+def _plan_on_goal_topic(probe, held, goal) -> None:
+    """Publish ``goal`` on goal_pose until the (held) planner starts planning it: the start
+    published just before may arrive after the goal, which is then logged as not planned."""
+    started = len(held.goals.messages)
+    for _ in range(5):
+        rejected = len(probe.log_lines("goal not planned"))
+        probe.pub_goal.publish(pose(*goal))
+        assert wait_until(lambda: len(held.goals.messages) > started
+                          or len(probe.log_lines("goal not planned")) > rejected), \
+            "the goal was neither planned nor rejected"
+        if len(held.goals.messages) > started:
+            return
+    raise AssertionError(f"the planner never started planning the goal {goal}")
+
+
+def _preempt_a_topic_plan(probe, held) -> None:
+    """Start a held plan from goal_pose and preempt it with a second goal_pose, whose plan
+    is then held in turn; return once the first plan's CANCELLED outcome is logged (info)."""
+    probe.pub_start.publish(pose(*START))
+    _plan_on_goal_topic(probe, held, GOAL)
+    probe.pub_goal.publish(pose(*PREEMPTING_GOAL))
+    assert held.goals.wait_for(2), "the preempting goal was not planned"
+    cancelled = probe.wait_for_log("(topic) CANCELLED")
+    assert cancelled and cancelled[0].level == Log.INFO and "preempted" in cancelled[0].msg
+
+
+def _map_ready(probe, grid) -> None:
+    probe.pub_map.publish(grid_msg(grid))
+    assert probe.wait_for_log("map: 40 x 40 cells"), "map not received"
+
+
+def test_rejected_request_after_a_preempted_goal_is_answered(ros_graph):
+    """Issue 21 (a): a preempted topic plan (its outcome logged at info), then a ~/plan
+    request in frame 'odom' (rejected, logged at warning): the request is answered and the
+    node keeps planning."""
+    held = HeldPlanner()
+    _, probe = ros_graph(held, robot_radius=0.2)
+    _map_ready(probe, wall_grid())
+    _preempt_a_topic_plan(probe, held)
+
+    wrong = probe.plan(GOAL, START, frame="odom")
+    assert wrong is not None, "no answer to the request rejected after the preemption"
+    assert wrong.error_code == Codes.INVALID_REQUEST and "'odom'" in wrong.error_msg
+    held.release.set()
+    assert probe.pareto_sets.wait_for(1), "the preempting goal's result was not published"
+    for item in probe.pareto_sets.messages[0].paths:
+        np.testing.assert_allclose(poses_xy(item.path)[-1], PREEMPTING_GOAL)
+    response = probe.plan(GOAL, START)
+    assert response is not None and response.error_code == Codes.NONE
+
+
+def test_occupied_goal_after_a_preempted_goal_keeps_the_node_serving(ros_graph):
+    """Issue 21 (b): the same preemption, then a goal_pose inside an obstacle (its outcome
+    logged at warning): the node keeps answering requests."""
+    held = HeldPlanner()
+    _, probe = ros_graph(held, robot_radius=0.2)
+    _map_ready(probe, wall_grid())
+    _preempt_a_topic_plan(probe, held)
+    held.release.set()
+    assert probe.pareto_sets.wait_for(1), "the preempting goal's result was not published"
+
+    probe.pub_goal.publish(pose(4.0, 1.0))   # inside the wall
+    occupied = probe.wait_for_log("(topic) GOAL_OCCUPIED")
+    answers = [probe.plan(GOAL, START) for _ in range(2)]
+    assert all(a is not None for a in answers), f"requests left unanswered: {answers}"
+    assert [a.error_code for a in answers] == [Codes.NONE] * 2
+    assert occupied and occupied[0].level == Log.WARN and "goal (4, 1)" in occupied[0].msg
+
+
+def test_requests_queued_at_shutdown_after_an_error_answer_get_cancelled(ros_graph):
+    """Issue 21 (c): after a request answered with an error code, shutdown answers the
+    running and every queued request within its one-second deadline (CANCELLED; an empty
+    path for ~/get_plan)."""
+    held = HeldPlanner()
+    planner, probe = ros_graph(held, workspace=[0.0, 0.0, 10.0, 10.0])
+    wrong = probe.plan((9.0, 9.0), (1.0, 1.0), frame="odom")
+    assert wrong.error_code == Codes.INVALID_REQUEST
+
+    running = probe.call_async(probe.plan_client, plan_request((9.0, 9.0), (1.0, 1.0)))
+    assert held.goals.wait_for(1), "the first request was not planned"
+    queued = [probe.call_async(probe.plan_client, plan_request((8.0, y), (1.0, 1.0)))
+              for y in (8.0, 9.0)]
+    queued_get_plan = probe.call_async(
+        probe.get_plan_client, GetPlan.Request(start=pose(1.0, 1.0), goal=pose(7.0, 9.0)))
+    closed = []   # shutdown() in a thread of its own, as main() runs it
+    closer = threading.Thread(target=lambda: closed.append(planner.shutdown(timeout=1.0)))
+    closer.start()
+    for done, future in [running, *queued]:
+        assert done.wait(TIMEOUT), "a request was never answered"
+        assert future.result().error_code == Codes.CANCELLED, future.result().error_msg
+    done, future = queued_get_plan
+    assert done.wait(TIMEOUT), "the ~/get_plan request was never answered"
+    assert len(future.result().plan.poses) == 0
+    closer.join(TIMEOUT)
+    assert closed == [True], "worker or service callbacks still running after 1 s"
+
+
+def test_unexpected_exception_in_a_service_callback_is_answered(ros_graph):
+    """An exception raised while a response is built is logged and answered (UNKNOWN for
+    ~/plan, an empty path for ~/get_plan); the node keeps serving."""
+    broken = [2]   # the first two plans claim a best path that does not exist
+
+    def bad_best_index(world, start, goal, config, **kwargs):
+        result = plan(world, start, goal, config, **kwargs)
+        if broken[0]:
+            broken[0] -= 1
+            result = dataclasses.replace(result, best_index=len(result.paths))
+        return result
+
+    _, probe = ros_graph(bad_best_index, workspace=[0.0, 0.0, 10.0, 10.0])
+    failed = probe.plan((9.0, 9.0), (1.0, 1.0))
+    assert failed is not None, "no answer after the exception"
+    assert failed.error_code == Codes.UNKNOWN and "ValueError" in failed.error_msg
+    got = probe.call(probe.get_plan_client,
+                     GetPlan.Request(start=pose(1.0, 1.0), goal=pose(9.0, 9.0)))
+    assert got is not None and len(got.plan.poses) == 0
+    logged = probe.wait_for_log("Traceback")
+    assert logged and logged[0].level == Log.ERROR and "ValueError" in logged[0].msg
+    assert probe.plan((9.0, 9.0), (1.0, 1.0)).error_code == Codes.NONE
+
+
+@pytest.mark.parametrize("value", [120, -5])
+def test_grid_with_a_value_outside_the_occupancy_range_keeps_the_good_map(ros_graph, value):
+    """Issue 21 item 4: a grid with a value outside -1..100 is rejected on arrival with an
+    error naming the value and its cell; plans keep using the previous good map."""
+    _, probe = ros_graph()
+    _map_ready(probe, wall_grid())
+    bad = wall_grid()
+    bad[30, 5] = value
+    probe.pub_map.publish(grid_msg(bad))
+    assert wait_until(lambda: probe.log_lines("map rejected")
+                      or len(probe.log_lines("map: 40 x 40 cells")) > 1)
+    rejected = probe.log_lines("map rejected")
+    assert rejected, "the bad grid was taken"
+    assert rejected[0].level == Log.ERROR
+    assert f"map value {value} at row 30, column 5" in rejected[0].msg
+    response = probe.plan(GOAL, START)
+    assert response.error_code == Codes.NONE, response.error_msg
+    for item in response.pareto_set.paths:
+        assert len(blocked_samples(poses_xy(item.path), wall_grid())) == 0

@@ -141,7 +141,8 @@ def grid_from_msg(msg: OccupancyGrid, frame_id: str) -> GridData:
     """Validate an OccupancyGrid and view its data as (H, W) int8 (no copy of the cells).
 
     Raises InputError for a wrong frame, a non-positive or non-finite resolution, an empty
-    grid, a non-finite origin, or ``len(data) != width * height``.
+    grid, a non-finite origin, ``len(data) != width * height``, or a cell value outside
+    -1..100 (the message names the first one and its cell).
     """
     check_frame(msg.header, frame_id, "map")
     info = msg.info
@@ -156,6 +157,13 @@ def grid_from_msg(msg: OccupancyGrid, frame_id: str) -> GridData:
     if data.size != info.width * info.height:
         raise InputError(f"map data has {data.size} cells, expected width x height = "
                          f"{info.width} x {info.height} = {info.width * info.height}")
+    if data.min() < -1 or data.max() > 100:   # two reductions; the mask only for a bad grid
+        bad = (data < -1) | (data > 100)
+        k = int(np.argmax(bad))
+        row, column = divmod(k, info.width)
+        raise InputError(f"map value {int(data[k])} at row {row}, column {column} (data[{k}]) "
+                         f"is outside -1..100 (-1 unknown, 0..100 occupancy percent; "
+                         f"{int(bad.sum())} such cells)")
     return GridData(data.reshape(info.height, info.width), float(info.resolution),
                     (float(origin[0]), float(origin[1])), yaw_of(info.origin.orientation))
 

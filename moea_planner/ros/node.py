@@ -14,7 +14,10 @@ Services: ``~/plan`` (moea_planner_interfaces/PlanParetoSet) and ``~/get_plan``
 (nav_msgs/GetPlan, best-compromise path only). Both live in their own mutually exclusive
 callback group, so one request at a time blocks one executor thread while the default group
 (subscriptions, parameter services, the result guard condition) stays free; further
-requests wait in the service queue and each gets a response, CANCELLED at shutdown.
+requests wait in the service queue and each gets a response, CANCELLED at shutdown. An
+exception inside any callback is logged with its traceback and never reaches the executor
+(where it would end the spin loop); a request it interrupts is answered UNKNOWN (``~/plan``)
+or with an empty path (``~/get_plan``).
 
 The MOEA runs in :class:`~moea_planner.ros.worker.PlannerWorker`; results come back through
 its queue and a guard condition (STYLE.md §6).
@@ -27,6 +30,7 @@ import signal
 import sys
 import threading
 import time
+import traceback
 
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from moea_planner_interfaces.msg import ParetoSet
@@ -92,7 +96,7 @@ class PlannerNode(Node):
         self._to_publish: queue.SimpleQueue = queue.SimpleQueue()     # response not sent yet
         self._ready_to_publish: queue.SimpleQueue = queue.SimpleQueue()
         self._publish_lock = threading.Lock()
-        self._results_guard = self.create_guard_condition(self._on_results)
+        self._results_guard = self.create_guard_condition(self._guarded(self._on_results))
         self.worker = PlannerWorker(self._wake, planner)
 
         self._pub_set = self.create_publisher(ParetoSet, "~/pareto_set", LATCHED)
@@ -100,28 +104,51 @@ class PlannerNode(Node):
         self._pub_plan = self.create_publisher(Path, "plan", LATCHED)
         self._pub_markers = self.create_publisher(MarkerArray, "~/markers", LATCHED)
 
-        self.create_subscription(OccupancyGrid, "map", self._on_map, LATCHED)
-        self.create_subscription(MarkerArray, "obstacles", self._on_obstacles, 10)
-        self.create_subscription(PoseWithCovarianceStamped, "initialpose", self._on_initialpose, 10)
-        self.create_subscription(PoseStamped, "start", self._on_start, 10)
-        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10)
+        guarded = self._guarded
+        self.create_subscription(OccupancyGrid, "map", guarded(self._on_map), LATCHED)
+        self.create_subscription(MarkerArray, "obstacles", guarded(self._on_obstacles), 10)
+        self.create_subscription(PoseWithCovarianceStamped, "initialpose",
+                                 guarded(self._on_initialpose), 10)
+        self.create_subscription(PoseStamped, "start", guarded(self._on_start), 10)
+        self.create_subscription(PoseStamped, "goal_pose", guarded(self._on_goal), 10)
 
         services = MutuallyExclusiveCallbackGroup()
         # In the services' group, this guard runs only after the service callback that
         # triggered it has returned *and its response has been sent*; it hands the result to
         # the default group for publishing, so the topics of a service plan neither hold up
         # its response nor the next request.
-        self._publish_guard = self.create_guard_condition(self._on_publish,
+        self._publish_guard = self.create_guard_condition(guarded(self._on_publish),
                                                           callback_group=services)
         # Likewise, shutdown() knows every answered request has been sent once this has run.
         self._services_barrier = self.create_guard_condition(self._services_idle.set,
                                                              callback_group=services)
-        self.create_service(PlanParetoSet, "~/plan", self._on_plan, qos_profile=SERVICE_QOS,
-                            callback_group=services)
-        self.create_service(GetPlan, "~/get_plan", self._on_get_plan, qos_profile=SERVICE_QOS,
-                            callback_group=services)
+        self.create_service(PlanParetoSet, "~/plan", guarded(self._on_plan, self._plan_failed),
+                            qos_profile=SERVICE_QOS, callback_group=services)
+        self.create_service(GetPlan, "~/get_plan",
+                            guarded(self._on_get_plan, self._get_plan_failed),
+                            qos_profile=SERVICE_QOS, callback_group=services)
         self.get_logger().info(f"ready: frame '{self.gate.settings.frame_id}', waiting for "
                                "'map' or 'obstacles', a start and a goal")
+
+    def _guarded(self, callback, failed=None):
+        """``callback`` as the executor should run it: an exception is logged, never raised.
+
+        An exception escaping a callback is re-raised by a later ``spin_once``, which ends
+        main()'s spin loop: the node exits and the requests waiting in the service queue are
+        never answered. A service callback passes ``failed(exc)``, which returns the response
+        to send instead.
+        """
+        def run(*args):
+            try:
+                return callback(*args)
+            except Exception as exc:
+                self._log_exception(f"callback {callback.__name__}")
+                return None if failed is None else failed(exc)
+        return run
+
+    def _log_exception(self, what: str) -> None:
+        """Log the exception being handled, with its traceback."""
+        self.get_logger().error(f"{what} failed: {traceback.format_exc().rstrip()}")
 
     # ------------------------------------------------------------------ inputs
     def _frame(self) -> str:
@@ -246,6 +273,19 @@ class PlannerNode(Node):
             response.plan = pareto.paths[pareto.best_index].path
         return response
 
+    def _plan_failed(self, exc: Exception) -> PlanParetoSet.Response:
+        """The ~/plan response after an unexpected exception (UNKNOWN, with its text)."""
+        response = PlanParetoSet.Response()
+        response.pareto_set.header = self._header()
+        response.error_code, response.error_msg = error_code(exc)
+        return response
+
+    def _get_plan_failed(self, exc: Exception) -> GetPlan.Response:
+        """The ~/get_plan response after an unexpected exception: an empty plan."""
+        response = GetPlan.Response()
+        response.plan.header = self._header()
+        return response
+
     def _publish_later(self, job: PlanJob) -> ParetoSet:
         """Build the ParetoSet of a finished service job once, for the response and for the
         topics, which ``_on_publish`` sends after the response."""
@@ -276,30 +316,49 @@ class PlannerNode(Node):
         return Header(stamp=self.get_clock().now().to_msg(), frame_id=self._frame())
 
     def _on_results(self) -> None:
-        """Guard-condition callback: log progress and outcomes, publish results."""
+        """Guard-condition callback: log progress and outcomes, publish results.
+
+        Each item is handled on its own, so one that fails (logged) holds up none of the rest.
+        """
         for item in _drain(self.worker.finished):
-            if isinstance(item, tuple):
-                job, p = item
-                self.get_logger().debug(
-                    f"plan {job.job_id}: generation {p.generation}, {p.repository_size} paths, "
-                    f"best length {p.best[0]:.4g}, safety {p.best[1]:.4g}, "
-                    f"smoothness {p.best[2]:.4g} deg, {p.elapsed_s:.3f} s")
-                continue
-            self._log_outcome(item)
-            if item.error is None and item.origin == "topic" and not self._closing:
-                self._publish(item, pareto_set_msg(item.result, self._header(),
-                                                   goal_yaw=item.goal_yaw))
+            try:
+                self._on_finished(item)
+            except Exception:
+                job = item[0] if isinstance(item, tuple) else item
+                self._log_exception(f"handling the outcome of plan {job.job_id}")
         for job, pareto in _drain(self._ready_to_publish):
-            if not self._closing:
-                self._publish(job, pareto)
+            try:
+                if not self._closing:
+                    self._publish(job, pareto)
+            except Exception:
+                self._log_exception(f"publishing plan {job.job_id}")
+
+    def _on_finished(self, item) -> None:
+        """Log a progress report or a finished job; publish a topic job's result."""
+        if isinstance(item, tuple):
+            job, p = item
+            self.get_logger().debug(
+                f"plan {job.job_id}: generation {p.generation}, {p.repository_size} paths, "
+                f"best length {p.best[0]:.4g}, safety {p.best[1]:.4g}, "
+                f"smoothness {p.best[2]:.4g} deg, {p.elapsed_s:.3f} s")
+            return
+        self._log_outcome(item)
+        if item.error is None and item.origin == "topic" and not self._closing:
+            self._publish(item, pareto_set_msg(item.result, self._header(),
+                                               goal_yaw=item.goal_yaw))
 
     def _log_outcome(self, job: PlanJob) -> None:
         """The one log line of a plan."""
         log = self.get_logger()
         if job.error is not None:
             code, text = error_code(job.error)
-            (log.info if isinstance(job.error, PlanCancelled) else log.warning)(
-                f"plan {job.job_id} ({job.origin}) {ERROR_NAMES[code]}: {text}")
+            line = f"plan {job.job_id} ({job.origin}) {ERROR_NAMES[code]}: {text}"
+            # One severity per call site: rclpy raises ValueError ("Logger severity cannot be
+            # changed between calls") when a call site logs with another severity than before.
+            if isinstance(job.error, PlanCancelled):
+                log.info(line)
+            else:
+                log.warning(line)
             return
         r = job.result
         best = {name: float(r.objectives[:, k].min()) for k, name in enumerate(OBJECTIVE_NAMES)}

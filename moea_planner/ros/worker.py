@@ -30,7 +30,7 @@ from shapely.geometry import box
 
 from ..core import PlanResult, Progress, World, plan
 from ..core.occupancy import grid_world
-from ..core.result import STOP_CANCELLED, STOP_TIME_BUDGET
+from ..core.result import STOP_CANCELLED
 from .conversions import GridData, NoMapError, PlanCancelled, PlanTimeout
 from .params import NodeSettings
 
@@ -249,8 +249,8 @@ class PlannerWorker:
         if result.stop_reason == STOP_CANCELLED:
             raise PlanCancelled(f"plan {job.job_id} was {job.cancel_reason} after "
                                 f"{result.generations} generations")
-        if result.stop_reason == STOP_TIME_BUDGET and result.generations == 0:
+        if len(result) == 0:      # the budget ran out before the seeding found a first path
             raise PlanTimeout(f"the time budget of {config.max_planning_time:g} s ran out during "
-                              f"the initialisation ({result.seed_time_s:.3g} s), before the first "
-                              "generation; raise max_planning_time")
+                              f"the initialisation ({result.elapsed_s:.3g} s), before the first "
+                              "path was found; raise max_planning_time")
         return result
