@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from moea_planner.core import (NoValidPathError, PlannerConfig, PlannerError, evaluate_path,
                                nondominated_mask, plan, safest_path, shortest_path)
-from moea_planner.core import World, seeding
+from moea_planner.core import World, visibility
 from moea_planner.core.seeding import widest_path
 
 from core_worlds import independent_clearance, independent_path_free, random_world
@@ -65,13 +65,13 @@ def test_shortest_path_matches_brute_force_visibility_graph(seed):
     assert evaluate_path(world, path)[0] == pytest.approx(expected, rel=1e-9)
 
 
-@pytest.mark.parametrize("check_cost", [seeding._CHECK_COST_IN_SCANS, 3, 0])
+@pytest.mark.parametrize("batch", [1, visibility._CHECK_BATCH])
 @pytest.mark.parametrize("seed", range(8))
-def test_lazy_shortest_path_equals_the_full_visibility_graph(seed, check_cost, monkeypatch):
-    """The lazy search (widest-path seed) finds the same path as the cached full graph, on
-    random maps and on their eroded free space, and agrees when there is none; also when it
-    switches to checking every remaining candidate early (check_cost 3) or at once (0)."""
-    monkeypatch.setattr(seeding, "_CHECK_COST_IN_SCANS", check_cost)
+def test_lazy_a_star_equals_the_complete_visibility_graph(seed, batch, monkeypatch):
+    """Lazy A* (edges checked when popped, in batches) finds the same path as A* over the
+    completely checked graph, on random maps and on their eroded free space, and agrees when
+    there is none."""
+    monkeypatch.setattr(visibility, "_CHECK_BATCH", batch)
     rng = np.random.default_rng(200 + seed)
     world = random_world(rng, 10, size=10.0)
     start, goal = np.array([0.3, 0.3]), np.array([9.7, 9.7])
@@ -81,45 +81,45 @@ def test_lazy_shortest_path_equals_the_full_visibility_graph(seed, check_cost, m
     worlds = [world] + [World(part) for part in getattr(eroded, "geoms", [eroded])
                         if part.intersects(shapely.Point(start)) and part.intersects(shapely.Point(goal))]
     for w in worlds:
+        complete = visibility.VisibilityGraph(w)
+        complete.check_all()
         try:
-            full = shortest_path(w, start, goal)
+            full = complete.shortest_path(start, goal)
         except NoValidPathError:
             with pytest.raises(NoValidPathError):
-                shortest_path(World(w.free), start, goal, lazy=True)
+                shortest_path(World(w.free), start, goal)
             continue
-        lazy = shortest_path(World(w.free), start, goal, lazy=True)
-        assert np.array_equal(lazy, full)
+        assert np.array_equal(shortest_path(World(w.free), start, goal), full)
 
 
-def test_lazy_search_checks_all_candidates_once_its_rounds_cost_more(monkeypatch):
-    """With the switch at once (cost 0) the lazy search checks every candidate in its first
-    round and finishes in the second; by default it checks only the edges of its routes."""
-    world = random_world(np.random.default_rng(213), 10, size=10.0)    # 16 rounds by default
+def test_lazy_a_star_checks_few_edges_and_remembers_them(monkeypatch):
+    world = random_world(np.random.default_rng(213), 10, size=10.0)
     start, goal = np.array([0.3, 0.3]), np.array([9.7, 9.7])
     checked = []
     original = World.chords_free
     monkeypatch.setattr(World, "chords_free", lambda self, a, b: checked.append(len(a)) or original(self, a, b))
-    lazy = shortest_path(World(world.free), start, goal, lazy=True)
-    default_rounds, default_chords = len(checked), sum(checked)
-    checked.clear()
-    monkeypatch.setattr(seeding, "_CHECK_COST_IN_SCANS", 0)
-    assert np.array_equal(shortest_path(World(world.free), start, goal, lazy=True), lazy)
-    assert len(checked) == 1 and checked[0] > default_chords
-    assert default_rounds > 1
+    graph = visibility.VisibilityGraph.of(world)
+    first = graph.shortest_path(start, goal)
+    vertex_edges = int((graph.status != 0).sum())
+    assert 0 < vertex_edges < len(graph) / 2            # most candidates never checked
+    before = len(checked)
+    assert np.array_equal(graph.shortest_path(start, goal), first)
+    assert int((graph.status != 0).sum()) == vertex_edges   # the map's edges: known already
+    assert sum(checked[before:]) <= sum(checked[:before])
 
 
 def test_tangent_pairs_in_any_block_size_equal_the_pairwise_test(monkeypatch):
     rng = np.random.default_rng(7)
     world = random_world(rng, 12, size=10.0)
-    verts, prevs, nexts = seeding._reflex_vertices(world)
+    verts, prevs, nexts, region = visibility.reflex_vertices(world)
     i, j = np.triu_indices(len(verts), 1)
-    both = seeding._tangent(verts[i], verts[j], prevs[i], nexts[i]) & \
-        seeding._tangent(verts[j], verts[i], prevs[j], nexts[j])
+    both = visibility.tangent(verts[i], verts[j], prevs[i], nexts[i]) & \
+        visibility.tangent(verts[j], verts[i], prevs[j], nexts[j]) & (region[i] == region[j])
     expected = set(zip(i[both].tolist(), j[both].tolist()))
     assert 0 < len(expected) < len(i)
     for block in (1, 7, 10_000_000):
-        monkeypatch.setattr(seeding, "_PAIRS_PER_BLOCK", block)
-        pairs = [(a, b) for bi, bj in seeding._tangent_pairs(verts, prevs, nexts)
+        monkeypatch.setattr(visibility, "_PAIRS_PER_BLOCK", block)
+        pairs = [(a, b) for bi, bj in visibility.tangent_pairs(verts, prevs, nexts, region)
                  for a, b in zip(bi.tolist(), bj.tolist())]
         assert len(pairs) == len(expected) and set(pairs) == expected
 

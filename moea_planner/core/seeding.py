@@ -3,11 +3,11 @@
 * :func:`random_paths`: k ∈ [k_min, k_max] uniformly random free rotation points per path
   (the paper does not ask random paths to be feasible; infeasible ones are replaced from the
   repository in the first generation).
-* :func:`shortest_path`: the exact Euclidean shortest path, by Dijkstra
-  (``scipy.sparse.csgraph``) on the visibility graph of start, goal and the reflex vertices of
-  the free space. This replaces the paper's restricted obstacle set Q (which can miss the true
-  optimum) by the complete graph; a cheap tangency test prunes the candidate edges before the
-  exact Shapely visibility check.
+* :func:`shortest_path`: the exact Euclidean shortest path, by lazy A* on the visibility
+  graph of start, goal and the reflex vertices of the free space (:mod:`.visibility`). This
+  replaces the paper's restricted obstacle set Q (which can miss the true optimum) by the
+  complete graph; a tangency test prunes the candidate edges, and A* checks with Shapely only
+  the candidates that could lie on a path shorter than the optimum.
 * :func:`widest_path` (default, beyond the paper): the shortest path among those that keep
   the largest clearance possible, computed on the eroded free space.
 * :func:`safest_path` (the paper's): Dijkstra on a 4-connected grid of cell centres weighted by clearance,
@@ -23,12 +23,12 @@ from collections.abc import Callable
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix, csr_matrix
-from shapely.geometry.polygon import orient
+from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
-from .errors import InvalidMapError, NoValidPathError, format_point
+from .errors import InvalidMapError
 from .termination import no_checkpoint
+from .visibility import VisibilityGraph
 from .world import World
 
 Checkpoint = Callable[[], None]
@@ -77,203 +77,32 @@ def random_paths(world: World, start: np.ndarray, goal: np.ndarray, rng: np.rand
     return [np.vstack([start, middle, goal]) for middle in splits]
 
 
-def _reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Vertices of the free-space boundary where a shortest path can bend.
-
-    Returns (vertices (V, 2), previous (V, 2), next (V, 2)) with every ring oriented so that
-    free space lies on its left; a vertex qualifies when the boundary turns right there.
-    The points where the free space touches itself (:attr:`World.pinches`: two of its
-    polygons, or two rings of one, meeting at a point) come last, with themselves as both
-    neighbours: every edge then passes :func:`_tangent` there, since a path may bend through
-    such a point whichever way it crosses.
-    """
-    verts, prevs, nexts = [], [], []
-    for component in world.components:
-        oriented = orient(component, sign=1.0)   # exterior CCW, holes CW: free space on the left
-        for ring in [oriented.exterior, *oriented.interiors]:
-            c = np.asarray(ring.coords)[:-1]
-            if len(c) < 3:
-                continue
-            prev, nxt = np.roll(c, 1, axis=0), np.roll(c, -1, axis=0)
-            u, v = c - prev, nxt - c
-            cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-            sel = cross < 0
-            verts.append(c[sel]), prevs.append(prev[sel]), nexts.append(nxt[sel])
-    verts.append(world.pinches), prevs.append(world.pinches), nexts.append(world.pinches)
-    return np.concatenate(verts), np.concatenate(prevs), np.concatenate(nexts)
-
-
-#: Vertex pairs examined per block when building the visibility graph: small enough that
-#: the block's temporaries stay in cache (NumPy then runs ~5× faster than on one (V, V) pass).
-_PAIRS_PER_BLOCK = 32_768
-
-#: What checking one candidate chord (``World.chords_free``, ~6 µs) costs in Dijkstra's scans
-#: of one graph entry (~18 ns), measured on random 300-obstacle maps. The lazy search checks
-#: all remaining candidates at once when its rounds have scanned this many entries per
-#: unchecked candidate: a map with many blocked candidates then costs at most about twice
-#: checking everything up front, instead of one Dijkstra round per few blocked chords.
-_CHECK_COST_IN_SCANS = 350
-
-
-def _tangent(end: np.ndarray, other: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
-    """Whether the edge end → other leaves the reflex vertex ``end`` without entering the
-    obstacle locally: both boundary neighbours of ``end`` lie on one side of the edge's line.
-    All arguments (N, 2) -> (N,) bool."""
-    (dx, dy), (px, py), (nx, ny) = (other - end).T, (prev - end).T, (nxt - end).T
-    return _tangent_xy(dx, dy, px, py, nx, ny)
-
-
-def _tangent_xy(dx, dy, px, py, nx, ny) -> np.ndarray:
-    """:func:`_tangent` on components: edge direction (dx, dy), offsets (px, py) and (nx, ny)
-    of the vertex's two boundary neighbours. Reversing the direction flips both sides, so the
-    same test holds at the edge's other end with its own neighbours."""
-    return (dx * py - dy * px) * (dx * ny - dy * nx) >= 0
-
-
-def _tangent_pairs(verts: np.ndarray, prevs: np.ndarray, nexts: np.ndarray):
-    """Vertex pairs (i < j) whose segment is tangent at both ends (:func:`_tangent`), the only
-    ones a shortest path can use, in blocks of rows: yields (i (P,), j (P,)) int64 arrays.
-
-    verts, prevs, nexts (V, 2): reflex vertices and their boundary neighbours. Per block of
-    rows the tangency at i is tested on all columns at once by broadcasting; the tangency at
-    j only for the pairs that passed (few: at most half, ~1 % on eroded maps' arcs).
-    """
-    n = len(verts)
-    # Offsets to each vertex's two boundary neighbours as 1-D component arrays.
-    px, py = (prevs - verts).T
-    nx, ny = (nexts - verts).T
-    vx, vy = verts.T
-    columns = np.arange(n)
-    rows_per_block = max(1, _PAIRS_PER_BLOCK // max(n, 1))
-    for first in range(0, n, rows_per_block):
-        block = columns[first:first + rows_per_block]
-        dx = vx[None, :] - vx[block, None]                 # (rows, V): edge i -> j
-        dy = vy[None, :] - vy[block, None]
-        at_i = _tangent_xy(dx, dy, px[block, None], py[block, None], nx[block, None],
-                           ny[block, None])
-        at_i &= columns[None, :] > block[:, None]
-        r, j = np.nonzero(at_i)
-        at_j = _tangent_xy(dx[r, j], dy[r, j], px[j], py[j], nx[j], ny[j])
-        yield block[r[at_j]], j[at_j]
-
-
-def _vertex_graph(world: World, checkpoint: Checkpoint = no_checkpoint
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Reflex vertices and the visible, tangent vertex–vertex edges; cached per world (not
-    when ``checkpoint`` interrupts the computation).
-
-    Returns (vertices (V, 2), previous (V, 2), next (V, 2), edge_i (E,), edge_j (E,)).
-    """
-    def compute():
-        verts, prevs, nexts = _reflex_vertices(world)
-        edges_i, edges_j = [], []
-        for i, j in _tangent_pairs(verts, prevs, nexts):
-            checkpoint()
-            visible = world.chords_free(verts[i], verts[j])
-            edges_i.append(i[visible])
-            edges_j.append(j[visible])
-        empty = np.empty(0, np.int64)
-        return (verts, prevs, nexts, np.concatenate(edges_i) if edges_i else empty,
-                np.concatenate(edges_j) if edges_j else empty)
-    return world.cached("visibility_graph", compute)
-
-
 def warm_seeding(world: World, checkpoint: Checkpoint = no_checkpoint) -> None:
-    """Compute what the seeds need of ``world`` alone (its visibility graph), so that the
-    first plan on it does not."""
-    _vertex_graph(world, checkpoint)
+    """Compute what the seeds need of ``world`` alone, so that the first plan on it does not:
+    the candidate edges of its visibility graph and, when they are few enough to check in a
+    fraction of a second (:data:`_CHECK_ALL_UP_TO`), their visibility."""
+    graph = VisibilityGraph.of(world, checkpoint)
+    if len(graph) <= _CHECK_ALL_UP_TO:
+        graph.check_all(checkpoint)
+
+
+#: Candidate visibility edges that map preprocessing checks all of (~15 µs each on maps with
+#: thousands of vertices); beyond, each query's A* checks only the ones it needs.
+_CHECK_ALL_UP_TO = 20_000
 
 
 def shortest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
-                  lazy: bool = False, checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
-    """Exact Euclidean shortest collision-free path, (N, 2) float64 (start and goal included).
-
-    The vertex–vertex part of the visibility graph is computed once per world; each call adds
-    only the edges from start and goal. With ``lazy`` (for a world planned on once, such as
-    the widest-path seed's eroded region) no visibility graph is built: the search runs on
-    all candidate edges (tangent at their vertex ends) and checks only those of the route it
-    finds, dropping blocked ones and searching again until a route is free (lazy PRM, Bohlin &
-    Kavraki 2000). Both give the same path: the lazy route is never longer than any free one.
+                  checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
+    """Exact Euclidean shortest collision-free path, (N, 2) float64 (start and goal included),
+    by lazy A* over the world's visibility graph (:mod:`.visibility`; the graph's candidate
+    edges are listed once per world and each edge is checked at most once per world).
 
     ``checkpoint`` is called between blocks of work (it may raise to interrupt).
 
     Raises:
         NoValidPathError: start and goal are not connected in the free space.
     """
-    start, goal = np.asarray(start, float), np.asarray(goal, float)
-    if world.segments_free(start[None], goal[None])[0]:
-        return np.vstack([start, goal])
-    if lazy:
-        verts, prevs, nexts = _reflex_vertices(world)
-        pairs = list(_tangent_pairs(verts, prevs, nexts))
-        vi = np.concatenate([i for i, _ in pairs]) if pairs else np.empty(0, np.int64)
-        vj = np.concatenate([j for _, j in pairs]) if pairs else np.empty(0, np.int64)
-    else:
-        verts, prevs, nexts, vi, vj = _vertex_graph(world, checkpoint)
-    nodes = np.vstack([start, goal, verts])
-    # Edges start/goal -> vertex, tangent at the vertex end.
-    ends = np.repeat([0, 1], len(verts))
-    k = np.tile(np.arange(len(verts)), 2)
-    tangent = _tangent(verts[k], nodes[ends], prevs[k], nexts[k])
-    ends, k = ends[tangent], k[tangent]
-    if lazy:
-        route = _lazy_route(world, nodes, np.concatenate([ends, vi + 2]),
-                            np.concatenate([k + 2, vj + 2]), checkpoint)
-    else:
-        visible = world.chords_free(nodes[ends], verts[k])
-        i = np.concatenate([ends[visible], vi + 2])
-        j = np.concatenate([k[visible] + 2, vj + 2])
-        weights = np.linalg.norm(nodes[i] - nodes[j], axis=1)
-        graph = coo_matrix((weights, (i, j)), shape=(len(nodes), len(nodes))).tocsr()
-        dist, pred = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
-        route = _walk_back(pred, 1) if np.isfinite(dist[1]) else None
-    if route is None:
-        raise NoValidPathError(
-            f"no valid path from start {format_point(start)} to goal {format_point(goal)}")
-    return nodes[route]
-
-
-def _lazy_route(world: World, nodes: np.ndarray, i: np.ndarray, j: np.ndarray,
-                checkpoint: Checkpoint = no_checkpoint) -> list[int] | None:
-    """Shortest route from node 0 to node 1 over the free ones of the candidate edges
-    i[e] – j[e] (undirected, unchecked), checking edges only when a shortest route uses them;
-    node indices, or None when no route of free edges exists. nodes (N, 2)."""
-    n, count = len(nodes), len(i)
-    # One directed CSR graph holding both directions of every edge, so a blocked edge is
-    # dropped in place (weight +inf: never relaxes) instead of rebuilding the graph.
-    source, target = np.concatenate([i, j]), np.concatenate([j, i])
-    key = source * n + target                            # CSR order: by row, then column
-    order = np.argsort(key)
-    key = key[order]
-    slot = np.empty(2 * count, np.int64)
-    slot[order] = np.arange(2 * count)                   # CSR position of each entry
-    weights = np.linalg.norm(nodes[i] - nodes[j], axis=1)
-    graph = csr_matrix((np.concatenate([weights, weights])[order], target[order],
-                        np.searchsorted(key, np.arange(n + 1) * n)), shape=(n, n))
-    checked = np.zeros(count, bool)
-    n_checked = 0                                        # checked.sum()
-    scanned = 0                                          # graph entries Dijkstra has scanned
-    # Each round checks at least one edge for good, so there are at most count + 1 rounds.
-    for _ in range(count + 1):
-        checkpoint()
-        dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
-        scanned += 2 * count
-        if not np.isfinite(dist[1]):
-            return None
-        route = np.array(_walk_back(pred, 1))
-        # The route's edges: the CSR positions of its entries (a, b), then their numbers.
-        edge = order[np.searchsorted(key, route[:-1] * n + route[1:])] % count
-        todo = edge[~checked[edge]]
-        if len(todo) == 0:
-            return route.tolist()
-        if scanned >= _CHECK_COST_IN_SCANS * (count - n_checked):
-            todo = np.flatnonzero(~checked)   # more rounds would cost more than checking all now
-        checked[todo] = True
-        n_checked += len(todo)
-        blocked = todo[~world.chords_free(nodes[i[todo]], nodes[j[todo]])]
-        graph.data[slot[blocked]] = np.inf
-        graph.data[slot[blocked + count]] = np.inf
-    return None
+    return VisibilityGraph.of(world, checkpoint).shortest_path(start, goal, checkpoint)
 
 
 def _walk_back(pred: np.ndarray, target: int) -> list[int]:
@@ -354,7 +183,7 @@ def widest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
     """
     _, region = clearance_bottleneck(world, start, goal, checkpoint=checkpoint)
     if region is not None:
-        path = shortest_path(World(region), start, goal, lazy=True, checkpoint=checkpoint)
+        path = shortest_path(World(region), start, goal, checkpoint=checkpoint)
         if world.path_free(path):
             return path
     return shortest_path(world, start, goal, checkpoint=checkpoint)

@@ -276,6 +276,17 @@ class World:
         gap = ends[:, 1] - ends[:, 0]
         return ends[:, 0], np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
 
+    def region_of(self, points: np.ndarray) -> np.ndarray:
+        """The connected region (:attr:`regions`) of each point, −1 outside the free space;
+        a point where regions meet gets one of them. points (N, 2) -> (N,) int64."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        out = np.full(len(points), -1, np.int64)
+        if len(points):
+            tree = self.cached("component_tree", lambda: shapely.STRtree(self.components))
+            which, component = tree.query(shapely.points(points), predicate="intersects")
+            out[which] = self.regions[component]
+        return out
+
     def tiled_boundary(self) -> TiledBoundary:
         """The boundary's per-tile copies for :meth:`critical_points` (built on first use)."""
         return self.cached("tiled_boundary", lambda: TiledBoundary(self.boundary, self.bounds))

@@ -1,0 +1,339 @@
+"""Exact Euclidean shortest paths among polygonal obstacles: a visibility graph whose edges A*
+checks only when it needs them.
+
+A shortest collision-free path bends only at reflex vertices of the free space (convex
+corners of obstacles, concave corners of the border, points where the free space touches
+itself), and each of its edges is *tangent* at both ends: the boundary's two neighbours of
+each end lie on one side of the edge's line (Lozano-Pérez & Wesley 1979; the reduced
+visibility graph). :class:`VisibilityGraph` lists, once per map, every vertex pair of one
+connected region that is tangent at both ends: the candidate edges. Whether a candidate is
+collision-free (``World.chords_free``, the expensive part: ~10–20 µs against a boundary of
+thousands of vertices) is decided lazily and remembered per map:
+
+* :meth:`VisibilityGraph.shortest_path` runs A* from the start, with the Euclidean distance
+  to the goal as heuristic, over the candidates, and checks an edge when A* pops it
+  (lazy A*, as in lazy PRM, Bohlin & Kavraki 2000): it checks only edges whose end could lie
+  on a path shorter than the optimum. The popped edges are checked in batches (the next
+  entries of the queue with them), which costs one GEOS call per batch. A* with a consistent
+  heuristic over exactly the free edges returns the exact shortest path.
+* :meth:`VisibilityGraph.check_all` decides every candidate (map preprocessing, when the
+  candidates are few).
+
+Edges from the start and to the goal are per query: candidates towards vertices of the same
+region, tangent at the vertex end, checked the same way.
+"""
+from __future__ import annotations
+
+import heapq
+from collections.abc import Callable
+
+import numpy as np
+from shapely.geometry.polygon import orient
+
+from .errors import NoValidPathError, format_point
+from .termination import no_checkpoint
+from .world import World
+
+Checkpoint = Callable[[], None]
+
+#: Candidate edges checked per GEOS call: A*'s popped edge and the queue's next ones.
+_CHECK_BATCH = 64
+
+#: Vertex pairs examined per block when listing candidates: small enough that a block's
+#: temporaries stay in cache.
+_PAIRS_PER_BLOCK = 32_768
+
+#: Edge states.
+_UNKNOWN, _FREE, _BLOCKED = 0, 1, -1
+
+
+def reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices of the free-space boundary where a shortest path can bend.
+
+    Returns (vertices (V, 2), previous (V, 2), next (V, 2), region (V,) int) with every ring
+    oriented so that free space lies on its left; a vertex qualifies when the boundary turns
+    right there. ``region`` is the connected region (:attr:`World.regions`) of the vertex.
+    The points where the free space touches itself (:attr:`World.pinches`: two of its
+    polygons, or two rings of one, meeting at a point) come last, with themselves as both
+    neighbours: every edge then passes :func:`tangent` there, since a path may bend through
+    such a point whichever way it crosses.
+    """
+    verts, prevs, nexts, regions = [], [], [], []
+    for index, component in enumerate(world.components):
+        oriented = orient(component, sign=1.0)   # exterior CCW, holes CW: free space on the left
+        for ring in [oriented.exterior, *oriented.interiors]:
+            c = np.asarray(ring.coords)[:-1]
+            if len(c) < 3:
+                continue
+            prev, nxt = np.roll(c, 1, axis=0), np.roll(c, -1, axis=0)
+            u, v = c - prev, nxt - c
+            cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+            sel = cross < 0
+            verts.append(c[sel]), prevs.append(prev[sel]), nexts.append(nxt[sel])
+            regions.append(np.full(int(sel.sum()), world.regions[index]))
+    pinches = world.pinches
+    verts.append(pinches), prevs.append(pinches), nexts.append(pinches)
+    regions.append(world.region_of(pinches))
+    return (np.concatenate(verts), np.concatenate(prevs), np.concatenate(nexts),
+            np.concatenate(regions).astype(np.int64))
+
+
+def tangent(end: np.ndarray, other: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
+    """Whether the edge end → other leaves the reflex vertex ``end`` without entering the
+    obstacle locally: both boundary neighbours of ``end`` lie on one side of the edge's line.
+    All arguments (N, 2) -> (N,) bool."""
+    (dx, dy), (px, py), (nx, ny) = (other - end).T, (prev - end).T, (nxt - end).T
+    return _tangent_xy(dx, dy, px, py, nx, ny)
+
+
+def _tangent_xy(dx, dy, px, py, nx, ny) -> np.ndarray:
+    """:func:`tangent` on components: edge direction (dx, dy), offsets (px, py) and (nx, ny)
+    of the vertex's two boundary neighbours. Reversing the direction flips both sides, so the
+    same test holds at the edge's other end with its own neighbours."""
+    return (dx * py - dy * px) * (dx * ny - dy * nx) >= 0
+
+
+def tangent_pairs(verts: np.ndarray, prevs: np.ndarray, nexts: np.ndarray,
+                  region: np.ndarray | None = None, checkpoint: Checkpoint = no_checkpoint):
+    """Vertex pairs (i < j) of one region whose segment is tangent at both ends
+    (:func:`tangent`), the only ones a shortest path can use, in blocks of rows: yields
+    (i (P,), j (P,)) int64 arrays.
+
+    verts, prevs, nexts (V, 2): reflex vertices and their boundary neighbours; region (V,)
+    their regions (None: one region). Per block of rows the tangency at i is tested on all
+    columns at once by broadcasting; the tangency at j only for the pairs that passed.
+    """
+    n = len(verts)
+    px, py = (prevs - verts).T
+    nx, ny = (nexts - verts).T
+    vx, vy = verts.T
+    columns = np.arange(n)
+    rows_per_block = max(1, _PAIRS_PER_BLOCK // max(n, 1))
+    for first in range(0, n, rows_per_block):
+        checkpoint()
+        block = columns[first:first + rows_per_block]
+        dx = vx[None, :] - vx[block, None]                 # (rows, V): edge i -> j
+        dy = vy[None, :] - vy[block, None]
+        at_i = _tangent_xy(dx, dy, px[block, None], py[block, None], nx[block, None],
+                           ny[block, None])
+        at_i &= columns[None, :] > block[:, None]
+        if region is not None:
+            at_i &= region[None, :] == region[block, None]
+        r, j = np.nonzero(at_i)
+        at_j = _tangent_xy(dx[r, j], dy[r, j], px[j], py[j], nx[j], ny[j])
+        yield block[r[at_j]], j[at_j]
+
+
+class VisibilityGraph:
+    """The candidate edges of a world's reduced visibility graph, checked lazily (module
+    docstring). Build it with :meth:`of` (cached per world).
+
+    Attributes:
+        vertices, prevs, nexts: (V, 2) reflex vertices and their boundary neighbours.
+        region: (V,) int, each vertex's connected region.
+        edge_i, edge_j: (E,) int, the candidate edges (i < j).
+        status: (E,) int8, 0 not checked yet, 1 free, −1 blocked.
+        indptr, neighbour, edge_of: CSR adjacency: the candidates of vertex v are
+            ``neighbour[indptr[v]:indptr[v + 1]]``, edge ids ``edge_of[...]``.
+    """
+
+    def __init__(self, world: World, checkpoint: Checkpoint = no_checkpoint):
+        self.world = world
+        self.vertices, self.prevs, self.nexts, self.region = reflex_vertices(world)
+        blocks = list(tangent_pairs(self.vertices, self.prevs, self.nexts, self.region,
+                                    checkpoint))
+        empty = np.empty(0, np.int64)
+        self.edge_i = np.concatenate([i for i, _ in blocks]) if blocks else empty
+        self.edge_j = np.concatenate([j for _, j in blocks]) if blocks else empty
+        self.status = np.zeros(len(self.edge_i), np.int8)
+        d = self.vertices[self.edge_j] - self.vertices[self.edge_i]
+        self.length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+        # Both directions of every edge, grouped by their first vertex.
+        source = np.concatenate([self.edge_i, self.edge_j])
+        order = np.argsort(source, kind="stable")
+        self.neighbour = np.concatenate([self.edge_j, self.edge_i])[order]
+        self.edge_of = np.concatenate([np.arange(len(self.edge_i))] * 2)[order]
+        self.indptr = np.searchsorted(source[order], np.arange(len(self.vertices) + 1))
+
+    @classmethod
+    def of(cls, world: World, checkpoint: Checkpoint = no_checkpoint) -> "VisibilityGraph":
+        """The world's graph (built on first use, then kept in its cache)."""
+        return world.cached("visibility_graph", lambda: cls(world, checkpoint))
+
+    def __len__(self) -> int:
+        return len(self.edge_i)
+
+    def check(self, edges: np.ndarray, checkpoint: Checkpoint = no_checkpoint) -> None:
+        """Decide the given candidate edges that are not decided yet (in place)."""
+        edges = edges[self.status[edges] == _UNKNOWN]
+        for first in range(0, len(edges), 4096):
+            checkpoint()
+            block = edges[first:first + 4096]
+            free = self.world.chords_free(self.vertices[self.edge_i[block]],
+                                          self.vertices[self.edge_j[block]])
+            self.status[block] = np.where(free, _FREE, _BLOCKED)
+
+    def check_all(self, checkpoint: Checkpoint = no_checkpoint) -> None:
+        """Decide every candidate edge (the complete visibility graph)."""
+        self.check(np.arange(len(self)), checkpoint)
+
+    def shortest_path(self, start: np.ndarray, goal: np.ndarray,
+                      checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
+        """Exact Euclidean shortest collision-free path, (N, 2) float64, start and goal
+        included.
+
+        Raises:
+            NoValidPathError: no free route joins start and goal.
+        """
+        world = self.world
+        start, goal = np.asarray(start, float), np.asarray(goal, float)
+        if world.segments_free(start[None], goal[None])[0]:
+            return np.vstack([start, goal])
+        search = _Search(self, start, goal, checkpoint)
+        route = search.run()
+        if route is None:
+            raise NoValidPathError(
+                f"no valid path from start {format_point(start)} to goal {format_point(goal)}")
+        return np.vstack([start, self.vertices[route], goal])
+
+
+class _Search:
+    """One lazy A* query of a :class:`VisibilityGraph` (its state lives here, not in the
+    graph, which only accumulates edge states)."""
+
+    def __init__(self, graph: VisibilityGraph, start: np.ndarray, goal: np.ndarray,
+                 checkpoint: Checkpoint):
+        self.graph = graph
+        self.checkpoint = checkpoint
+        self.start, self.goal = start, goal
+        world, verts = graph.world, graph.vertices
+        regions = set(world.region_of(np.array([start, goal])).tolist())
+        near = np.flatnonzero(np.isin(graph.region, list(regions)))
+        # Candidate edges from the start and to the goal: tangent at the vertex end.
+        self.from_start = near[tangent(verts[near], np.broadcast_to(start, (len(near), 2)),
+                                       graph.prevs[near], graph.nexts[near])]
+        to_goal = near[tangent(verts[near], np.broadcast_to(goal, (len(near), 2)),
+                               graph.prevs[near], graph.nexts[near])]
+        # Which vertices see the goal: decided lazily too, per query.
+        self.goal_state = np.zeros(len(verts), np.int8)          # 0: not a candidate
+        self.goal_state[to_goal] = 2                             # 2: candidate, unchecked
+        self.start_state = np.zeros(len(verts), np.int8)
+        self.start_state[self.from_start] = 2
+        d = verts - goal
+        self.heuristic = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+
+    def run(self) -> list[int] | None:
+        graph, verts = self.graph, self.graph.vertices
+        n = len(verts)
+        # The best g of each vertex (n: the goal) over the queue's entries whose edge is known
+        # to be free: an entry that cannot beat it is not queued. Entries through unchecked
+        # edges cannot prune each other (the better one may turn out blocked).
+        best = np.full(n + 1, np.inf)
+        parent = np.full(n + 1, -2, np.int64)  # -1: the start
+        closed = np.zeros(n + 1, bool)
+        # Queue entries: (f, g, vertex or n (goal), parent (-1 start), kind, edge id):
+        # kind 0 vertex edge, 1 start edge, 2 goal edge.
+        queue: list[tuple] = []
+        d = verts[self.from_start] - self.start
+        g0 = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+        queue = [(g + h, g, v, -1, 1, -1) for v, g, h in
+                 zip(self.from_start.tolist(), g0.tolist(), self.heuristic[self.from_start].tolist())]
+        heapq.heapify(queue)
+        while queue:
+            entry = heapq.heappop(queue)
+            f, g, v, u, kind, edge = entry
+            if closed[v]:
+                continue
+            if not self._free(entry, queue, closed, best):
+                continue
+            closed[v] = True
+            parent[v] = u
+            if v == n:
+                return self._route(parent, n)
+            self.checkpoint()
+            self._expand(v, g, best, closed, queue)
+        return None
+
+    def _free(self, entry, queue, closed, best) -> bool:
+        """Whether the popped entry's edge is free, checking it (with the queue's next
+        unchecked entries, in one batch) if it has not been decided yet."""
+        if self._state(entry) != _UNKNOWN:
+            return self._state(entry) == _FREE
+        batch = [entry]
+        held = []
+        while queue and len(batch) < _CHECK_BATCH:
+            other = heapq.heappop(queue)
+            held.append(other)
+            if not closed[other[2]] and self._state(other) == _UNKNOWN:
+                batch.append(other)
+        self._decide(batch)
+        for other in held:
+            if self._state(other) == _FREE:         # a real path of cost g to its vertex
+                best[other[2]] = min(best[other[2]], other[1])
+            if self._state(other) != _BLOCKED:
+                heapq.heappush(queue, other)
+        return self._state(entry) == _FREE
+
+    def _state(self, entry) -> int:
+        _, _, v, u, kind, edge = entry
+        if kind == 0:
+            return int(self.graph.status[edge])
+        table, vertex = (self.start_state, v) if kind == 1 else (self.goal_state, u)
+        value = table[vertex]
+        return _UNKNOWN if value == 2 else int(value)
+
+    def _decide(self, batch) -> None:
+        graph, verts = self.graph, self.graph.vertices
+        a, b, where = [], [], []
+        for _, _, v, u, kind, edge in batch:
+            if kind == 0:
+                a.append(verts[u]), b.append(verts[v])
+            elif kind == 1:
+                a.append(self.start), b.append(verts[v])
+            else:
+                a.append(verts[u]), b.append(self.goal)
+            where.append((kind, edge, v, u))
+        free = graph.world.chords_free(np.array(a), np.array(b))
+        for (kind, edge, v, u), ok in zip(where, free.tolist()):
+            state = _FREE if ok else _BLOCKED
+            if kind == 0:
+                graph.status[edge] = state
+            elif kind == 1:
+                self.start_state[v] = state
+            else:
+                self.goal_state[u] = state
+
+    def _expand(self, u: int, g: float, best: np.ndarray, closed: np.ndarray, queue) -> None:
+        graph = self.graph
+        n = len(graph.vertices)
+        lo, hi = graph.indptr[u], graph.indptr[u + 1]
+        edges = graph.edge_of[lo:hi]
+        neighbours = graph.neighbour[lo:hi]
+        state = graph.status[edges]
+        keep = (state != _BLOCKED) & ~closed[neighbours]
+        edges, neighbours, state = edges[keep], neighbours[keep], state[keep]
+        g_new = g + graph.length[edges]
+        keep = g_new < best[neighbours]
+        for v, e, gv, known in zip(neighbours[keep].tolist(), edges[keep].tolist(),
+                                   g_new[keep].tolist(), (state[keep] == _FREE).tolist()):
+            if gv < best[v]:
+                if known:
+                    best[v] = gv
+                heapq.heappush(queue, (gv + self.heuristic[v], gv, v, u, 0, e))
+        if self.goal_state[u] not in (0, _BLOCKED):
+            d = graph.vertices[u] - self.goal
+            gg = g + float(np.sqrt(d[0] * d[0] + d[1] * d[1]))
+            if gg < best[n]:
+                if self.goal_state[u] == _FREE:
+                    best[n] = gg
+                heapq.heappush(queue, (gg, gg, n, u, 2, -1))
+
+    @staticmethod
+    def _route(parent: np.ndarray, goal: int) -> list[int]:
+        """The vertices between start and goal, in order."""
+        route = []
+        v = int(parent[goal])
+        while v >= 0:
+            route.append(v)
+            v = int(parent[v])
+        return route[::-1]
