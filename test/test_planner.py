@@ -285,3 +285,30 @@ def test_degenerate_bottleneck_terminates_and_honours_cancel():
     result = plan(world, start, goal, SMALL.replace(generations=2), rng=0)
     assert result.generations == 2 and len(result) >= 1
     assert all(world.path_free(p) for p in result.paths)
+
+
+def test_warm_start_drops_or_repairs_paths_that_now_collide():
+    square = [[4, 4], [6, 4], [6, 6], [4, 6]]
+    before = plan(square_world(), (1, 1), (9, 9), SMALL, rng=0)
+    changed = World.from_coordinates([square, [[6.5, 6.5], [8, 6.5], [8, 8], [6.5, 8]],
+                                      [[1, 5], [3, 5], [3, 7], [1, 7]]], bounds=[0, 0, 10, 10])
+    crossing = [p for p in before.paths if not changed.path_free(p)]
+    assert crossing                                   # the new obstacles cut some old paths
+    warm = Planner(changed, (1, 1), (9, 9), SMALL.replace(generations=1), rng=0,
+                   initial_paths=before.paths).run()
+    assert len(warm) >= 1
+    for path, objectives in zip(warm.paths, warm.objectives):
+        assert independent_path_free(changed, path)
+        assert objectives == pytest.approx(evaluate_path(changed, path), rel=1e-9, abs=1e-12)
+
+
+def test_warm_start_on_an_unchanged_map_keeps_the_previous_front():
+    world = square_world()
+    before = plan(world, (1, 1), (9, 9), SMALL, rng=0)
+    roomy = SMALL.replace(generations=1, repository_size=2000)
+    warm = Planner(world, (1, 1), (9, 9), roomy, rng=5, initial_paths=before.paths).run()
+    for objectives in before.objectives:      # every old path is matched or beaten
+        assert (warm.objectives <= objectives + 1e-12).all(axis=1).any()
+    # Re-anchored to a moved start: still feasible, starting there.
+    moved = Planner(world, (1.2, 0.8), (9, 9), roomy, rng=5, initial_paths=before.paths).run()
+    assert all(p[0].tolist() == [1.2, 0.8] and world.path_free(p) for p in moved.paths)

@@ -57,6 +57,12 @@ class Planner:
         termination: replaces the default one, ``default_termination(config.generations,
             config.max_planning_time, should_cancel, clock)``.
         clock: seconds, for the time budget and the reported times (tests pass a fake one).
+        initial_paths: warm start (beyond the paper): paths of an earlier plan, e.g. the
+            previous Pareto set before the map changed. Each is re-anchored to this start and
+            goal (its first and last point replaced) and repaired where it now collides
+            (rotation points inside an obstacle dropped; a path still colliding is dropped).
+            The feasible ones join the initial population after the two seeds (an evenly
+            spaced selection if they do not all fit) and all of them the initial repository.
 
     Raises (at construction): ConfigError, EndpointInvalidError, StartOutsideError,
     GoalOutsideError, StartOccupiedError, GoalOccupiedError, NoValidPathError (start and
@@ -73,7 +79,8 @@ class Planner:
     def __init__(self, world: World, start, goal, config: PlannerConfig | None = None, *,
                  rng: np.random.Generator | int | None = None,
                  should_cancel: CancelCheck | None = None,
-                 termination: Termination | None = None, clock: Clock = time.perf_counter):
+                 termination: Termination | None = None, clock: Clock = time.perf_counter,
+                 initial_paths=None):
         self._clock = clock
         self._t0 = clock()
         self.config = (config or PlannerConfig()).validate()
@@ -91,6 +98,8 @@ class Planner:
         self._pop: PathBatch | None = None
         self._rep: Repository | None = None
         self._operators: tuple[Operator, ...] = ()
+        self._initial_paths = [np.asarray(p, dtype=float).reshape(-1, 2)
+                               for p in (initial_paths or ()) if len(p) >= 2]
         self._trivial = bool(np.array_equal(self.start, self.goal))
         if self._trivial:
             self.stop_reason = STOP_TRIVIAL
@@ -164,6 +173,11 @@ class Planner:
             if safe is not None:
                 self._seeds.append(safe)
         seeds = self._seeds if config.seed_shortest_path else self._seeds[1:]
+        warm = self._repaired(self._initial_paths, check)
+        room = max(config.population_size - len(seeds), 0)
+        chosen = (warm if len(warm) <= room else
+                  [warm[k] for k in np.linspace(0, len(warm) - 1, room).round().astype(int)])
+        seeds = seeds + chosen
         n_random = max(config.population_size - len(seeds), 0)
         lo, hi = config.random_rotation_points
         paths = seeds[:config.population_size] + random_paths(
@@ -172,6 +186,9 @@ class Planner:
         feasible = evaluate(world, pop)
         self.evaluations += len(pop)
         rep = Repository(config.repository_size, config.grid_divisions)
+        if warm:
+            rep.update(self._evaluated(warm), rng)
+            self.evaluations += len(warm)
         if not feasible.any():
             # Only possible when both seeds are disabled: fall back on the exact shortest path.
             rep.update(self._evaluated(self._seeds[:1]), rng)
@@ -180,6 +197,30 @@ class Planner:
         self._operators = paper_operators(config, SafetyGrid.of(world, config.safety_grid))
         self._pop, self._rep = pop, rep
         self.seed_time_s = self._clock() - self._t0
+
+    def _repaired(self, paths: list[np.ndarray], check: Checkpoint) -> list[np.ndarray]:
+        """Warm-start paths re-anchored to this start and goal, without rotation points that
+        lie in an obstacle; those still colliding are dropped."""
+        if not paths:
+            return []
+        check()
+        out = []
+        interior = [p[1:-1] for p in paths]
+        free = self.world.is_free(np.concatenate(interior)) if sum(map(len, interior)) else []
+        offset = 0
+        for middle in interior:
+            keep = np.asarray(free[offset:offset + len(middle)], bool)
+            offset += len(middle)
+            path = np.vstack([self.start, middle[keep], self.goal])
+            # Consecutive duplicates would make zero-length segments (discarded as infeasible).
+            path = path[np.r_[True, (np.diff(path, axis=0) != 0).any(axis=1)]]
+            if len(path) >= 2:
+                out.append(path)
+        if not out:
+            return []
+        batch = PathBatch.from_paths(out)
+        ok = evaluate(self.world, batch, exact_safety=False)
+        return [p for p, good in zip(out, ok.tolist()) if good]
 
     def _evaluated(self, paths: list[np.ndarray]) -> PathBatch:
         """The feasible ones of ``paths``, evaluated with exact objectives."""
