@@ -8,7 +8,7 @@ from scipy import ndimage
 from shapely import affinity
 from shapely.geometry import Point, box
 
-from moea_planner.core import occupancy
+from moea_planner.core import NoValidPathError, PlannerConfig, occupancy, plan
 from moea_planner.core.errors import InvalidMapError
 from moea_planner.core.occupancy import grid_world, occupancy_to_polygons
 
@@ -211,6 +211,38 @@ def test_grid_world_robot_radius_inflates_cells():
     assert plain.is_free(probe).all() and not inflated.is_free(probe).any()
     assert inflated.robot_radius == 0.2
     assert inflated.free.area < plain.free.area
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_simplified_inflated_obstacles_contain_the_inflated_cells_within_the_bound(seed):
+    """Simplification may only grow an inflated obstacle, by at most SIMPLIFY_CELLS of a cell,
+    and shrink the border by at most as much; it drops vertices; paths planned on it clear
+    every occupied cell by the robot radius (checked against the raw cells)."""
+    rng = np.random.default_rng(40 + seed)
+    data = np.where(ndimage.binary_opening(rng.random((40, 60)) < 0.3), 100, 0).astype(np.int8)
+    data[:12, :12] = data[-12:, -12:] = 0               # room for start and goal
+    resolution, radius = 0.05, 0.12
+    exact = grid_world(data, resolution, robot_radius=radius, simplify=False)
+    simple = grid_world(data, resolution, robot_radius=radius)
+    growth = occupancy.SIMPLIFY_CELLS * resolution
+    assert simple.simplify == growth and exact.simplify == 0.0
+    assert len(simple.obstacles) == len(exact.obstacles)
+    for small, big in zip(exact.obstacles, simple.obstacles):
+        assert big.covers(small)
+        assert small.buffer(growth * 1.000001, quad_segs=16).covers(big)
+    assert exact.border.covers(simple.border)
+    assert simple.border.buffer(growth * 1.000001, quad_segs=16).covers(exact.border)
+    assert shapely.get_num_coordinates(simple.free) < shapely.get_num_coordinates(exact.free)
+    cells = shapely.union_all(occupancy_to_polygons(data >= 65, resolution))
+    start, goal = (0.3, 0.3), (2.7, 1.7)
+    try:
+        result = plan(simple, start, goal, PlannerConfig(population_size=12, generations=3), rng=0)
+    except NoValidPathError:
+        pytest.skip("the random grid separates start and goal")
+    for path in result.paths:
+        line = shapely.LineString(path)
+        assert line.distance(cells) >= radius - 1e-9
+        assert box(radius, radius, 3.0 - radius, 2.0 - radius).covers(line)
 
 
 @pytest.mark.parametrize("data, kwargs, match", [

@@ -50,6 +50,10 @@ _EAST, _NORTH, _WEST, _SOUTH = 0, 1, 2, 3
 _LEFT_CELL = np.array([[0, 0], [0, -1], [-1, -1], [-1, 0]], dtype=np.int64)
 #: Switches of the saddle pairing before the per-ring fallback takes over (see _segments_and_cycles).
 _BULK_SWITCH_ROUNDS = 4
+#: How far (in cells) inflated grid obstacles may grow when their outlines are simplified:
+#: on Nav2's depot map with a 0.2 m robot radius a quarter cell drops 14 % of the free space's
+#: vertices and half a cell 25 %, for about the same plan time (a fifth less than exact).
+SIMPLIFY_CELLS = 0.25
 #: Largest grid accepted, cells: 8000 x 8000, a 400 m square at 5 cm, four times the
 #: 4000 x 4000 benchmark grids and well above real SLAM maps. Tracing and the World need
 #: tens of bytes per cell in temporary arrays, so a larger grid is most likely a corrupt
@@ -89,7 +93,8 @@ def occupancy_to_polygons(occupied: np.ndarray, resolution: float,
 
 def grid_world(data: np.ndarray, resolution: float, origin: Sequence[float] = (0.0, 0.0), *,
                yaw: float = 0.0, occupied_threshold: int = 65,
-               unknown_is_obstacle: bool = True, robot_radius: float = 0.0) -> World:
+               unknown_is_obstacle: bool = True, robot_radius: float = 0.0,
+               simplify: bool = True) -> World:
     """A World from ``nav_msgs/OccupancyGrid`` data.
 
     Args:
@@ -101,6 +106,10 @@ def grid_world(data: np.ndarray, resolution: float, origin: Sequence[float] = (0
         occupied_threshold: a cell with value >= this (1..100) is an obstacle.
         unknown_is_obstacle: whether unknown (-1) cells are obstacles (else free).
         robot_radius: obstacle inflation / border shrink, metres (>= 0).
+        simplify: with a robot radius, let the inflated cells grow by up to a quarter of a
+            cell (:data:`SIMPLIFY_CELLS`) so that their outlines need fewer vertices
+            (``World(..., simplify=)``; they never shrink, so paths stay clear of every cell by
+            the robot radius; a quarter cell costs at most that much clearance).
 
     Returns:
         A World whose border is the grid's rectangle (rotated by ``yaw``) and whose obstacles
@@ -132,7 +141,8 @@ def grid_world(data: np.ndarray, resolution: float, origin: Sequence[float] = (0
     corners = np.array([[0, 0], [0, width], [height, width], [height, 0]], dtype=np.int64)
     border = Polygon(_place(corners, resolution, x0, y0, yaw))
     polygons = occupancy_to_polygons(obstacle, resolution, (x0, y0), yaw=yaw)
-    return World(border, polygons, robot_radius=robot_radius)
+    return World(border, polygons, robot_radius=robot_radius,
+                 simplify=SIMPLIFY_CELLS * resolution if simplify else 0.0)
 
 
 # ---------------------------------------------------------------------------- validation

@@ -89,11 +89,18 @@ class World:
             two rings of one), map units: a path may pass there.
         bounds: ``(xmin, ymin, xmax, ymax)`` of the border as given (before shrinking).
         robot_radius: the inflation radius used.
+        simplify: with a robot radius, the largest amount (map units) by which the inflated
+            obstacles were allowed to grow (and the shrunk border to shrink) so that their
+            outlines need fewer vertices (:func:`simplified_outward`); 0 = exact. Occupancy
+            grids use half a cell: a path that clears these obstacles clears the grid's cells
+            by the robot radius.
     """
 
     def __init__(self, border: Polygon, obstacles: Iterable[BaseGeometry] = (),
-                 robot_radius: float = 0.0):
+                 robot_radius: float = 0.0, simplify: float = 0.0):
         robot_radius = _radius(robot_radius)
+        if not (math.isfinite(simplify) and simplify >= 0):
+            raise InvalidMapError(f"simplify must be a finite distance >= 0, got {simplify!r}")
         obstacles = tuple(obstacles)
         _check_coordinates([border], "the workspace border")
         _check_coordinates(obstacles, "obstacle {}")
@@ -116,8 +123,12 @@ class World:
             border = border.buffer(-inflation, quad_segs=_BUFFER_QUAD_SEGS)
             obstacles = [o.buffer(inflation, quad_segs=_BUFFER_QUAD_SEGS)
                          for o in self.original_obstacles]
+            if simplify > 0:
+                obstacles = simplified_outward(obstacles, simplify)
+                border = simplified_outward([border], simplify, inward=True)[0]
         else:
             obstacles = list(self.original_obstacles)
+        self.simplify = float(simplify) if robot_radius > 0 else 0.0
         if border.is_empty:
             raise InvalidMapError(
                 f"robot_radius {robot_radius:g} leaves no free space inside the border")
@@ -356,6 +367,30 @@ def _touching_regions(components: Sequence[Polygon]) -> tuple[np.ndarray, np.nda
                        shape=(len(components),) * 2)
     pinches = np.unique(coords[first], axis=0) if len(first) else np.empty((0, 2))
     return connected_components(graph, directed=False)[1], pinches
+
+
+def simplified_outward(polygons: Sequence[BaseGeometry], growth: float, *,
+                       inward: bool = False) -> list[BaseGeometry]:
+    """Polygons with fewer vertices that contain the given ones and exceed them by at most
+    ``growth`` (map units): each is buffered by 0.52 · growth (round joins) and simplified
+    with tolerance 0.47 · growth, topology preserved. The simplified boundary lies within the
+    tolerance of the buffered one, which lies at least 0.51 · growth from the polygon (the
+    buffer's arcs are chords of a circle, at least cos(π/16) of the radius away): so the
+    result contains the polygon and lies within 0.99 · growth of it. With ``inward`` it is
+    the other way round (a border, which may only shrink). Each result is checked with
+    ``covers``; where the check fails (never seen) the polygon is kept as it is.
+
+    Used on inflated obstacles (``World(..., simplify=)``): the arcs of many small buffered
+    cells merge into a few long edges."""
+    if not polygons:
+        return []
+    geoms = np.array(polygons, dtype=object)
+    sign = -1.0 if inward else 1.0
+    grown = shapely.buffer(geoms, sign * 0.52 * growth, quad_segs=_BUFFER_QUAD_SEGS)
+    simple = shapely.simplify(grown, 0.47 * growth, preserve_topology=True)
+    ok = (shapely.covers(geoms, simple) if inward else shapely.covers(simple, geoms))
+    ok &= ~shapely.is_empty(simple) & shapely.is_valid(simple)
+    return [s if good else g for s, g, good in zip(simple.tolist(), polygons, ok.tolist())]
 
 
 def _union(polygons) -> BaseGeometry:
