@@ -1,7 +1,9 @@
 """Tests of the benchmark code: metrics on hand cases, baseline feasibility, the quick run.
 
 The quick end-to-end run (``benchmarks.paper_eval --quick``) is marked slow; it checks that
-the outputs exist and are well-formed, never how fast anything was.
+the outputs exist and are well-formed, never how fast anything was. bench_realmaps' case
+generation and raw-grid checker are tested on a synthetic grid and on tb3_world (skipped when
+../shared/maps/nav2 is missing); its ``--quick`` run takes a few seconds.
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from PIL import Image
 
 from benchmarks.baselines.common import WaypointProblem
@@ -293,3 +296,150 @@ def test_bench_core_rejects_non_positive_counts(argv, capsys):
         bench_core_main(argv)
     assert exc.value.code == 2
     assert "expected an integer >= 1" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- bench_realmaps
+def _synthetic_grid():
+    """A 20 x 30 grid at 5 cm from (1, 2): a wall in column 15 (rows 0-13), two occupied cells
+    touching at a corner ((5, 5) and (6, 6)) and an unknown block (rows 16-19, columns 25-29)."""
+    from benchmarks.bench_realmaps import RawGrid
+
+    data = np.zeros((20, 30), dtype=np.int8)
+    data[0:14, 15] = 100
+    data[5, 5] = data[6, 6] = 100
+    data[16:, 25:] = -1
+    return RawGrid("synthetic", data, 0.05, (1.0, 2.0))
+
+
+def _cell_point(grid, x_cells, y_cells):
+    """Metres of a point given in cell units from the grid's origin."""
+    return [grid.origin[0] + x_cells * grid.resolution, grid.origin[1] + y_cells * grid.resolution]
+
+
+def test_bench_realmaps_checker_on_a_synthetic_grid():
+    from benchmarks.bench_realmaps import RawGridChecker
+
+    grid = _synthetic_grid()
+    check = RawGridChecker(grid)
+    p = lambda *xy: _cell_point(grid, *xy)                                   # noqa: E731
+    through_wall = np.array([p(10.5, 5.5), p(20.5, 5.5)])
+    assert "interior" in check.violation(through_wall, 0.0)
+    assert "within" in check.violation(through_wall, 0.1)
+    clear = np.array([p(3.5, 17.5), p(12.5, 17.5)])                       # >= 0.125 m from all
+    assert check.violation(clear, 0.0) is None and check.violation(clear, 0.1) is None
+    assert check.violation(clear, 0.15) is not None
+    along_edge = np.array([p(16.0, 2.0), p(16.0, 10.0)])                 # on the wall's free face
+    assert check.violation(along_edge, 0.0) is None
+    assert check.violation(along_edge, 0.05) is not None
+    corner = np.array([p(5.5, 6.5), p(6.5, 5.5)])                         # through the touching corner
+    assert check.violation(corner, 0.0) is None
+    assert check.violation(corner, 0.01) is not None
+    into_unknown = np.array([p(20.5, 18.5), p(27.5, 18.5)])
+    assert "interior" in check.violation(into_unknown, 0.0)
+    near_edge = np.array([p(1.5, 10.5), p(5.5, 10.5)])                    # 0.075 m from x = x0
+    assert check.violation(near_edge, 0.05) is None
+    assert "extent" in check.violation(near_edge, 0.1)
+    assert "extent" in check.violation(np.array([p(1.5, 10.5), p(-0.5, 10.5)]), 0.0)
+
+
+def test_bench_realmaps_clearance_bound_and_grid_dijkstra():
+    from benchmarks.bench_realmaps import (RawGridChecker, clearance_lower_bound, grid_dijkstra,
+                                           inflated_obstacles)
+
+    grid = _synthetic_grid()
+    bound = clearance_lower_bound(grid)
+    rows, cols = np.nonzero(~grid.obstacle)
+    centres = grid.centre(np.column_stack([rows, cols]))
+    check = RawGridChecker(grid)
+    exact = np.minimum(
+        shapely.distance(shapely.union_all(check.polygons), shapely.points(centres)),
+        shapely.distance(shapely.box(*grid.extent).exterior, shapely.points(centres)))
+    assert np.all(bound[rows, cols] <= exact + 1e-12)                     # a lower bound ...
+    assert np.all(bound[rows, cols] >= exact - 0.5 * np.sqrt(2) * grid.resolution - 1e-12)
+    assert np.all(bound[grid.obstacle] == 0)
+    blocked = inflated_obstacles(grid, 0.0)
+    assert np.array_equal(blocked, grid.obstacle)
+    # 8-connected: 3 diagonal steps and 1 straight one
+    assert grid_dijkstra(blocked, 0.05, (17, 2), (14, 6)) == pytest.approx(0.05 * (3 * np.sqrt(2) + 1))
+    assert grid_dijkstra(blocked, 0.05, (2, 2), (2, 20)) > 0.05 * 18       # around the wall
+    walled = blocked.copy()
+    walled[:, 15] = True
+    assert grid_dijkstra(walled, 0.05, (2, 2), (2, 20)) == np.inf
+
+
+def test_bench_realmaps_missing_maps_exit_2(tmp_path, capsys):
+    from benchmarks.bench_realmaps import main
+
+    missing = tmp_path / "no_maps_here"
+    assert main(["--quick", "--maps-dir", str(missing)]) == 2
+    err = capsys.readouterr().err
+    assert str(missing) in err and "Traceback" not in err
+    assert main(["--quick", "--maps-dir", str(tmp_path)]) == 2
+    assert "tb3_world.yaml" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["--radii", "-0.1"])
+    assert exc.value.code == 2
+
+
+def _nav2_maps():
+    from benchmarks.bench_realmaps import DEFAULT_MAPS_DIR
+
+    if not (DEFAULT_MAPS_DIR / "tb3_world.yaml").is_file():
+        pytest.skip(f"the nav2 maps are not in {DEFAULT_MAPS_DIR} (tb3_world.yaml missing)")
+    return DEFAULT_MAPS_DIR
+
+
+def test_bench_realmaps_cases_and_checker_on_tb3_world():
+    from benchmarks.bench_realmaps import (CASE_RADIUS, ENDPOINT_CLEARANCE, RawGridChecker,
+                                           make_cases, read_raw_grid)
+    from moea_planner.core import shortest_path
+    from moea_planner.maps import load_map
+
+    grid = read_raw_grid(_nav2_maps() / "tb3_world.yaml")
+    world = load_map(grid.yaml_path, robot_radius=CASE_RADIUS).world
+    check = RawGridChecker(grid)
+    # the raw grid and load_map read the same obstacle cells
+    assert shapely.area(check.polygons).sum() == pytest.approx(
+        shapely.area(np.array(world.original_obstacles, dtype=object)).sum(), rel=1e-12)
+    cases = make_cases(grid, world, 3)
+    again = make_cases(grid, world, 3)
+    assert [(c.start.tolist(), c.goal.tolist()) for c in cases] == \
+        [(c.start.tolist(), c.goal.tolist()) for c in again]
+    obstacles = shapely.union_all(check.polygons)
+    edge = shapely.box(*grid.extent).exterior
+    for case in cases:
+        ends = shapely.points(np.array([case.start, case.goal]))
+        clearance = np.minimum(shapely.distance(obstacles, ends), shapely.distance(edge, ends))
+        assert np.all(clearance >= ENDPOINT_CLEARANCE)
+        world.check_endpoints(case.start, case.goal)     # raises when they are not connected
+        assert case.distance > 2.0
+    start, goal = cases[0].start, cases[0].goal
+    # a path that cuts through the occupied cell nearest to the start is flagged ...
+    occupied = np.argwhere(grid.data >= 65)
+    centres = grid.centre(occupied)
+    nearest = centres[np.argmin(np.hypot(*(centres - start).T))]
+    cutting = np.array([start, nearest, goal])
+    assert "interior" in check.violation(cutting, 0.0)
+    assert check.violation(cutting, 0.2) is not None
+    # ... and the exact shortest path of the inflated world, and a short hop, are not
+    path = shortest_path(world, start, goal)
+    assert len(path) > 2                                # it does go around something
+    assert check.violation(path, 0.2) is None and check.violation(path, 0.0) is None
+    assert check.violation(np.array([start, start + [0.1, 0.0]]), 0.2) is None
+
+
+def test_bench_realmaps_quick_run_writes_json(tmp_path, capsys):
+    from benchmarks.bench_realmaps import main
+
+    _nav2_maps()
+    out = tmp_path / "realmaps.json"
+    assert main(["--quick", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "PASS  [quality] 0 paths violating the raw grid" in text
+    data = json.loads(out.read_text())
+    assert data["settings"]["quick"] is True and data["quality_pass"] is True
+    (run,) = data["runs"]
+    assert run["map"] == "tb3_world" and run["radius"] == 0.2 and run["violations"] == []
+    assert run["plans"][0]["size"] > 0 and run["budget"]["size"] > 0
+    assert run["dijkstra_s"] > 0 and run["reference"]["shortest"] >= run["distance"]
+    assert {t["kind"] for t in data["targets"]} == {"speed", "quality"}

@@ -261,7 +261,7 @@ class _Search:
             return self._state(entry) == _FREE
         batch = [entry]
         held = []
-        while queue and len(batch) < _CHECK_BATCH:
+        while queue and len(batch) < _CHECK_BATCH and len(held) < 2 * _CHECK_BATCH:
             other = heapq.heappop(queue)
             held.append(other)
             if not closed[other[2]] and self._state(other) == _UNKNOWN:
