@@ -37,7 +37,8 @@ from .pareto import best_compromise
 from .repository import Repository
 from .result import STOP_TRIVIAL, PlanResult, Progress
 from .seeding import random_paths, safest_path, shortest_path, widest_path
-from .termination import Checkpoint, Clock, Interrupted, Termination, default_termination
+from .termination import (Checkpoint, Clock, Interrupted, Termination, WouldOverrun,
+                          default_termination)
 from .world import World
 
 ProgressCallback = Callable[[Progress], None]
@@ -167,9 +168,12 @@ class Planner:
         # The exact shortest path also proves a path exists.
         self._seeds.append(shortest_path(world, self.start, self.goal, checkpoint=check))
         if config.seed_safest_path:
-            safe = (widest_path(world, self.start, self.goal, checkpoint=check)
-                    if config.safest_seed == "widest"
-                    else safest_path(world, self.start, self.goal, checkpoint=check))
+            try:
+                safe = (widest_path(world, self.start, self.goal, checkpoint=check)
+                        if config.safest_seed == "widest"
+                        else safest_path(world, self.start, self.goal, checkpoint=check))
+            except WouldOverrun:     # it would not fit in the time budget: plan without it
+                safe = None
             if safe is not None:
                 self._seeds.append(safe)
         seeds = self._seeds if config.seed_shortest_path else self._seeds[1:]

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 from .config import PlannerConfig
 from .operators import SafetyGrid
-from .seeding import Checkpoint, warm_seeding
-from .termination import no_checkpoint
+from .seeding import warm_seeding
+from .termination import Checkpoint, no_checkpoint
 from .world import World
 
 

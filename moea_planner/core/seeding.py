@@ -19,7 +19,7 @@
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
 
 import numpy as np
 import shapely
@@ -27,11 +27,10 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
 from .errors import InvalidMapError
-from .termination import no_checkpoint
+from .termination import Checkpoint, no_checkpoint
 from .visibility import VisibilityGraph
-from .world import World
+from .world import World, polygon_union
 
-Checkpoint = Callable[[], None]
 
 #: Rounds of rejection sampling before sample_free_points gives up: the acceptance rate is
 #: estimated from the free area, so a few rounds suffice unless the free space has (almost)
@@ -41,6 +40,10 @@ _MAX_SAMPLING_ROUNDS = 100
 #: Bisection steps of clearance_bottleneck, at most: 2^-60 of the start's clearance is far
 #: below any tolerance asked for.
 _MAX_BISECTIONS = 60
+
+#: A first guess of one erosion's time per free-space vertex, on the high side (15–50 µs per
+#: vertex on Nav2's depot grid, on this project's VM).
+_BUFFER_SECONDS_PER_VERTEX = 50e-6
 
 
 def sample_free_points(world: World, rng: np.random.Generator, size: int, *,
@@ -140,13 +143,22 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
     most :data:`_MAX_BISECTIONS` steps: when even the slightest erosion separates start and
     goal, c comes out as 0); it never exceeds the clearance of start or goal. Returns
     (c, region) where region is the eroded component holding both at c·(1 − rel_tol), or None
-    when c is 0. ``checkpoint`` is called before every erosion.
+    when c is 0. ``checkpoint.reserve`` is called before every erosion (a
+    :class:`~.termination.Checkpoint` or :data:`~.termination.no_checkpoint`).
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     s, g = shapely.Point(start), shapely.Point(goal)
 
+    # Each erosion is one GEOS call that cannot be interrupted: before each, the checkpoint
+    # is asked to reserve as long as the longest one so far took (the first: a guess from
+    # the free space's size), so that a time budget is not overrun by one.
+    longest = [_BUFFER_SECONDS_PER_VERTEX * float(shapely.get_num_coordinates(world.free))]
+
     def component(c: float):
-        eroded = world.free.buffer(-c, quad_segs=quad_segs)
+        checkpoint.reserve(longest[0])
+        t0 = time.perf_counter()
+        eroded = eroded_free_space(world, c, quad_segs)
+        longest[0] = max(longest[0], time.perf_counter() - t0)
         for part in getattr(eroded, "geoms", [eroded]):
             if part.intersects(s) and part.intersects(g):
                 return part
@@ -154,19 +166,26 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
 
     hi = float(world.point_clearance(np.array([start, goal])).min())
     lo = 0.0
-    checkpoint()
     if hi > 0 and component(hi) is not None:
         lo = hi
     else:
         for _ in range(_MAX_BISECTIONS):
             if not hi - lo > rel_tol * hi:
                 break
-            checkpoint()
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if component(mid) is not None else (lo, mid)
     margin = lo * (1 - rel_tol)
-    checkpoint()
     return lo, (component(margin) if margin > 0 else None)
+
+
+def eroded_free_space(world: World, c: float, quad_segs: int = 4):
+    """The free space eroded by ``c`` (``world.free.buffer(-c)``), computed as the border
+    eroded by c minus the obstacles dilated by c, each on its own: the same geometry, but on
+    occupancy grids' staircase outlines several times faster than eroding the whole free
+    space at once (whose offset curves intersect everywhere)."""
+    grown = shapely.buffer(np.array(world.obstacles, dtype=object), c, quad_segs=quad_segs)
+    border = world.border.buffer(-c, quad_segs=quad_segs)
+    return border.difference(polygon_union(list(grown))) if len(grown) else border
 
 
 def widest_path(world: World, start: np.ndarray, goal: np.ndarray, *,

@@ -33,6 +33,10 @@ class Termination(ABC):
     def reason(self, generation: int) -> str | None:
         """The stop reason, or None to continue. ``generation``: generations completed."""
 
+    def remaining(self) -> float:
+        """Seconds left before this termination fires by itself (inf: no time limit)."""
+        return math.inf
+
 
 class MaxGenerations(Termination):
     """Stop once ``generations`` generations have completed (paper §4.1 step 5)."""
@@ -62,6 +66,9 @@ class MaxTime(Termination):
             return None
         return STOP_TIME_BUDGET if self.clock() >= self.deadline else None
 
+    def remaining(self) -> float:
+        return self.deadline - self.clock() if self.deadline < math.inf else math.inf
+
 
 class Cancellation(Termination):
     """Stop when ``should_cancel()`` returns true (a node's cancel flag, Ctrl-C)."""
@@ -90,6 +97,9 @@ class AnyOf(Termination):
                 return found
         return None
 
+    def remaining(self) -> float:
+        return min((part.remaining() for part in self.parts), default=math.inf)
+
 
 class Interrupted(Exception):
     """Raised by a :class:`Checkpoint` inside long work when the termination fires; the
@@ -98,6 +108,15 @@ class Interrupted(Exception):
     def __init__(self, reason: str):
         super().__init__(reason)
         self.reason = reason
+
+
+class WouldOverrun(Interrupted):
+    """Raised by :meth:`Checkpoint.reserve`: the next step would not finish within the time
+    budget. The work that asked may be skipped (an optional seed) while the run goes on."""
+
+    def __init__(self, needed: float, left: float):
+        super().__init__(STOP_TIME_BUDGET)
+        self.needed, self.left = needed, left
 
 
 class Checkpoint:
@@ -117,9 +136,13 @@ class Checkpoint:
         if found is not None:
             raise Interrupted(found)
 
-
-def no_checkpoint() -> None:
-    """The checkpoint of work run without a termination: never interrupts."""
+    def reserve(self, seconds: float) -> None:
+        """Before a step that cannot be interrupted and is expected to take ``seconds`` (a
+        large GEOS call): raise :class:`WouldOverrun` now if the time budget would run out
+        during it, so that the budget holds instead of overrunning by the step."""
+        self()
+        if self.termination.remaining() < seconds:
+            raise WouldOverrun(seconds, self.termination.remaining())
 
 
 def default_termination(generations: int, max_planning_time: float = 0.0,
@@ -132,3 +155,7 @@ def default_termination(generations: int, max_planning_time: float = 0.0,
         parts.append(Cancellation(should_cancel))
     parts.append(MaxTime(max_planning_time, clock))
     return AnyOf(parts)
+
+
+#: The checkpoint of work run without a termination: never interrupts.
+no_checkpoint = Checkpoint(AnyOf([]))

@@ -25,16 +25,14 @@ region, tangent at the vertex end, checked the same way.
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable
 
 import numpy as np
 from shapely.geometry.polygon import orient
 
 from .errors import NoValidPathError, format_point
-from .termination import no_checkpoint
+from .termination import Checkpoint, no_checkpoint
 from .world import World
 
-Checkpoint = Callable[[], None]
 
 #: Candidate edges checked per GEOS call: A*'s popped edge and the queue's next ones.
 _CHECK_BATCH = 64

@@ -134,7 +134,7 @@ class World:
                 f"robot_radius {robot_radius:g} leaves no free space inside the border")
         self.border = border
         self.obstacles = tuple(obstacles)
-        free = border.difference(_union(obstacles)) if obstacles else border
+        free = border.difference(polygon_union(obstacles)) if obstacles else border
         free = _polygonal_part(free)
         if free.is_empty:
             raise InvalidMapError("the obstacles cover the whole workspace: no free space")
@@ -393,7 +393,7 @@ def simplified_outward(polygons: Sequence[BaseGeometry], growth: float, *,
     return [s if good else g for s, g, good in zip(simple.tolist(), polygons, ok.tolist())]
 
 
-def _union(polygons) -> BaseGeometry:
+def polygon_union(polygons) -> BaseGeometry:
     """Union of the obstacles. Shapely >= 2.1's disjoint_subset_union_all gives the same union
     about 50x faster on grids of many small polygons; Shapely 2.0 (Ubuntu 24.04) falls back."""
     union_all = getattr(shapely, "disjoint_subset_union_all", shapely.union_all)

@@ -7,6 +7,10 @@ written as floats), its description and range, and the :class:`PlannerConfig` fi
 :class:`ParameterGate` declares the parameters on a node and keeps the current snapshot,
 rejecting invalid updates with a reason and swapping the snapshot after accepted ones. Each
 plan copies the snapshot when it is queued, so a change applies from the next plan.
+
+The node is a managed (lifecycle) node: its constructor declares the ``startup`` parameters
+(``autostart``), and the first ``configure`` transition builds the gate, which declares the
+rest and validates every value; a later ``configure`` (after ``cleanup``) validates again.
 """
 from __future__ import annotations
 
@@ -39,6 +43,7 @@ class ParamSpec:
     range: tuple[float, float] | None = None
     read_only: bool = False
     constraints: str = ""
+    startup: bool = False             # declared by the node's constructor, before configure
 
     def descriptor(self) -> ParameterDescriptor:
         """The ParameterDescriptor announced to ROS tools (ros2 param describe, rqt)."""
@@ -126,6 +131,17 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("marker_colour_by", "length",
               "objective that colours the ~/markers line strips (green best, red worst)",
               constraints="one of: " + ", ".join(OBJECTIVE_NAMES)),
+    ParamSpec("feedback_period", 0.1,
+              "shortest interval between two feedback messages of a ~/compute_pareto_set "
+              "goal, seconds (feedback follows a generation); 0 = after every generation",
+              range=(0.0, 3600.0)),
+    ParamSpec("replan_on_change", True,
+              "when the map or the obstacles change while the last goal_pose goal stands, "
+              "replan it warm-started from the previous set and republish"),
+    ParamSpec("autostart", True,
+              "configure and activate the managed node at start-up (false: wait for "
+              "lifecycle transitions, e.g. from nav2's lifecycle_manager)",
+              read_only=True, startup=True, constraints="set at start-up only"),
 )
 
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in PARAMETERS}
@@ -142,6 +158,8 @@ class NodeSettings:
         occupied_threshold: 1..100. unknown_is_obstacle: -1 cells are obstacles.
         workspace: (xmin, ymin, xmax, ymax) metres, or None.
         plan_on_goal: plan when a goal arrives. marker_colour_by: an OBJECTIVE_NAMES entry.
+        feedback_period: seconds between action feedback messages (0 = every generation).
+        replan_on_change: replan the standing goal_pose goal when the map changes.
     """
 
     config: PlannerConfig
@@ -153,11 +171,19 @@ class NodeSettings:
     workspace: tuple[float, float, float, float] | None
     plan_on_goal: bool
     marker_colour_by: str
+    feedback_period: float = 0.1
+    replan_on_change: bool = True
 
     @property
     def rng_seed(self) -> int | None:
         """Seed for ``numpy.random.default_rng`` (None = fresh entropy)."""
         return None if self.seed < 0 else self.seed
+
+    @property
+    def map_key(self) -> tuple:
+        """The settings a World is built with: a change means building it again."""
+        return (self.workspace, self.robot_radius, self.occupied_threshold,
+                self.unknown_is_obstacle)
 
 
 def default_values() -> dict[str, object]:
@@ -188,6 +214,9 @@ def settings_from_values(values: Mapping[str, object]) -> NodeSettings:
         raise ConfigError("robot_radius", radius, "must be a finite number of metres >= 0")
     if not isinstance(v["frame_id"], str) or not v["frame_id"]:
         raise ConfigError("frame_id", v["frame_id"], "must be a non-empty frame name")
+    period = v["feedback_period"]
+    if not (isinstance(period, float) and math.isfinite(period) and period >= 0):
+        raise ConfigError("feedback_period", period, "must be a finite number of seconds >= 0")
     if v["marker_colour_by"] not in OBJECTIVE_NAMES:
         raise ConfigError("marker_colour_by", v["marker_colour_by"],
                           f"must be one of {', '.join(OBJECTIVE_NAMES)}")
@@ -203,7 +232,9 @@ def settings_from_values(values: Mapping[str, object]) -> NodeSettings:
                         unknown_is_obstacle=bool(v["unknown_is_obstacle"]),
                         workspace=workspace if any(workspace) else None,
                         plan_on_goal=bool(v["plan_on_goal"]),
-                        marker_colour_by=v["marker_colour_by"])
+                        marker_colour_by=v["marker_colour_by"],
+                        feedback_period=float(v["feedback_period"]),
+                        replan_on_change=bool(v["replan_on_change"]))
 
 
 class _Shown(str):
@@ -232,22 +263,31 @@ def _plain(value: object) -> object:
     return list(value) if not isinstance(value, (str, bytes, bool, int, float)) else value
 
 
+def declare(node: Node, spec: ParamSpec) -> object:
+    """Declare one parameter (unless it already is) and return its value as plain Python.
+
+    Raises ConfigError naming it if the start-up value has the wrong type or is out of range.
+    """
+    if node.has_parameter(spec.name):
+        return _plain(node.get_parameter(spec.name).value)
+    try:
+        declared = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+    except ParameterException as exc:  # wrong type or out of range at start-up
+        raise ConfigError(spec.name, *_value_and_reason(exc)) from None
+    return _plain(declared.value)
+
+
 class ParameterGate:
     """Declares :data:`PARAMETERS` on a node and guards the current :class:`NodeSettings`.
 
-    Construction declares everything (overrides from ``--ros-args``/``parameter_overrides``
-    apply), validates the start-up values (ConfigError if invalid), then registers the
-    on-set (validate) and post-set (swap the snapshot) callbacks.
+    Construction declares every parameter not declared yet (overrides from
+    ``--ros-args``/``parameter_overrides`` apply), validates the values (ConfigError naming
+    the first invalid one), then registers the on-set (validate) and post-set (swap the
+    snapshot) callbacks.
     """
 
     def __init__(self, node: Node):
-        values = {}
-        for spec in PARAMETERS:
-            try:
-                declared = node.declare_parameter(spec.name, spec.default, spec.descriptor())
-            except ParameterException as exc:  # wrong type or out of range at start-up
-                raise ConfigError(spec.name, *_value_and_reason(exc)) from None
-            values[spec.name] = _plain(declared.value)
+        values = {spec.name: declare(node, spec) for spec in PARAMETERS}
         self._lock = threading.Lock()
         self._values = values
         self._settings = settings_from_values(self._values)
