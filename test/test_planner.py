@@ -312,3 +312,23 @@ def test_warm_start_on_an_unchanged_map_keeps_the_previous_front():
     # Re-anchored to a moved start: still feasible, starting there.
     moved = Planner(world, (1.2, 0.8), (9, 9), roomy, rng=5, initial_paths=before.paths).run()
     assert all(p[0].tolist() == [1.2, 0.8] and world.path_free(p) for p in moved.paths)
+
+
+def test_a_seed_that_would_overrun_the_budget_is_skipped_not_overrun(monkeypatch):
+    """Checkpoint.reserve refuses an uninterruptible step (an erosion of the widest-path
+    bisection) when less time is left than it needs: the planner skips that seed and goes on."""
+    from moea_planner.core import seeding, termination
+
+    class Tight(termination.Termination):       # never fires, but "1 ms left" the whole time
+        def reason(self, generation):
+            return "generations" if generation >= 2 else None
+
+        def remaining(self):
+            return 1e-3
+
+    erosions = []
+    monkeypatch.setattr(seeding, "eroded_free_space",
+                        lambda *a, **k: erosions.append(1) or pytest.fail("erosion started"))
+    result = Planner(u_world(), (1, 9), (5, 5), SMALL, rng=0, termination=Tight()).run()
+    assert erosions == [] and result.generations == 2 and len(result) >= 1
+    assert all(independent_path_free(u_world(), p) for p in result.paths)
