@@ -319,12 +319,12 @@ def test_a_seed_that_would_overrun_the_budget_is_skipped_not_overrun(monkeypatch
     bisection) when less time is left than it needs: the planner skips that seed and goes on."""
     from moea_planner.core import seeding, termination
 
-    class Tight(termination.Termination):       # never fires, but "1 ms left" the whole time
+    class Tight(termination.Termination):       # never fires, but "10 µs left" all the time
         def reason(self, generation):
             return "generations" if generation >= 2 else None
 
         def remaining(self):
-            return 1e-3
+            return 1e-5
 
     erosions = []
     monkeypatch.setattr(seeding, "eroded_free_space",
