@@ -33,8 +33,9 @@ from .batch import PathBatch, evaluate, settle_safety
 from .config import PlannerConfig
 from .objectives import evaluate_path
 from .operators import Operator, SafetyGrid, paper_operators
-from .pareto import best_compromise
+from .pareto import TIE_TOLERANCE, best_compromise
 from .repository import Repository
+from .routes import RouteSignature, route_ids
 from .result import STOP_TRIVIAL, PlanResult, Progress
 from .seeding import random_paths, safest_path, shortest_path, widest_path
 from .termination import (Checkpoint, Clock, Interrupted, Termination, WouldOverrun,
@@ -102,6 +103,7 @@ class Planner:
         self._initial_paths = [np.asarray(p, dtype=float).reshape(-1, 2)
                                for p in (initial_paths or ()) if len(p) >= 2]
         self._trivial = bool(np.array_equal(self.start, self.goal))
+        self._signature = None if self._trivial else RouteSignature(world, self.start, self.goal)
         if self._trivial:
             self.stop_reason = STOP_TRIVIAL
         self.termination.start()
@@ -151,15 +153,16 @@ class Planner:
         if self._trivial:
             path = np.vstack([self.start, self.goal])
             return PlanResult([path], evaluate_path(self.world, path)[None], 0, 0, elapsed,
-                              STOP_TRIVIAL, 0.0, 1, self.start, self.goal)
-        members = self._current_repository().members
+                              STOP_TRIVIAL, 0.0, 1, self.start, self.goal, np.zeros(1, np.int64))
+        rep = self._current_repository()
+        members = rep.members
         order = np.lexsort(members.objectives.T[::-1])
         paths = [members.path(int(r)) for r in order]
         objectives = members.objectives[order].copy()
         best = best_compromise(objectives) if len(objectives) else -1
         return PlanResult(paths, objectives, best, self.generation, elapsed,
                           self.stop_reason or "", self.seed_time_s, self.evaluations,
-                          self.start, self.goal)
+                          self.start, self.goal, route_ids(rep.signatures[order]))
 
     # ------------------------------------------------------------------ §4.8 initialisation
     def _initialize(self) -> None:
@@ -189,7 +192,7 @@ class Planner:
         pop = PathBatch.from_paths(paths)
         feasible = evaluate(world, pop)
         self.evaluations += len(pop)
-        rep = Repository(config.repository_size, config.grid_divisions)
+        rep = self._new_repository()
         if warm:
             rep.update(self._evaluated(warm), rng)
             self.evaluations += len(warm)
@@ -226,6 +229,10 @@ class Planner:
         ok = evaluate(self.world, batch, exact_safety=False)
         return [p for p, good in zip(out, ok.tolist()) if good]
 
+    def _new_repository(self) -> Repository:
+        return Repository(self.config.repository_size, self.config.grid_divisions,
+                          rtol=TIE_TOLERANCE, signature=self._signature)
+
     def _evaluated(self, paths: list[np.ndarray]) -> PathBatch:
         """The feasible ones of ``paths``, evaluated with exact objectives."""
         batch = PathBatch.from_paths(paths)
@@ -235,7 +242,7 @@ class Planner:
         """REP, or while the initialisation has not finished, one holding the seeds found."""
         if self._rep is not None:
             return self._rep
-        rep = Repository(self.config.repository_size, self.config.grid_divisions)
+        rep = self._new_repository()
         if self._seeds:
             rep.update(self._evaluated(self._seeds), np.random.default_rng(0))
         return rep

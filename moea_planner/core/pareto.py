@@ -11,6 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Relative tolerance below which the repository counts objective differences as ties
+#: (relative to each objective's largest magnitude over the set): a path whose only
+#: advantage is at rounding level (4e-16 smoother, 0.3 longer) is not kept beside the other.
+TIE_TOLERANCE = 1e-9
+
 _ONE = np.uint64(1)
 _ALL = np.uint64(2**64 - 1)
 

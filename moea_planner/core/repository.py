@@ -9,6 +9,12 @@ cells per objective (steps (4) and (5c)). Two roulette wheels run over the occup
   one removal at a time with the counts updated. (Fitness n_c would make every member equally
   likely — the crowding preference the paper asks for would cancel out.) After truncation the
   grid is rebuilt on the survivors' ranges, so selection always sees the current grid.
+
+Beyond the paper, truncation never removes the best path of an objective (so the exact
+shortest seed survives) nor the last path of a route (:mod:`.routes`: each route keeps its
+member nearest the ideal point), and differences below ``rtol`` (relative to each
+objective's largest magnitude) count as ties in dominance, so the set holds no path whose
+only advantage is at rounding level.
 """
 from __future__ import annotations
 
@@ -19,6 +25,8 @@ import numpy as np
 
 from .batch import PathBatch
 from .pareto import nondominated_mask
+from .routes import RouteSignature, route_ids
+from .selection import extremes, normalised
 
 
 class Repository:
@@ -30,16 +38,27 @@ class Repository:
     updates: survivors keep their order, newcomers follow in candidate order) sits in slot
     ``slots[k]``.
 
+    Args:
+        capacity, divisions: the size of REP and of its grid (paper: 300, 12).
+        rtol: relative tie tolerance of the dominance test (0: exact).
+        signature: the routes of the plan's paths (None: no route is protected).
+
     Attributes:
         objectives: (M, 3) float64 objectives of the members, in member order.
         cells: (M,) int64 grid cell id of each member.
         slots: (M,) int64 slot of each member in ``store``.
         store: PathBatch of ``capacity`` rows; rows not in ``slots`` hold nothing of use.
+        signatures: (M, H) int32 route signature of each member (H = 0 without ``signature``).
     """
 
-    def __init__(self, capacity: int, divisions: int):
+    def __init__(self, capacity: int, divisions: int, *, rtol: float = 0.0,
+                 signature: RouteSignature | None = None):
         self.capacity = capacity
         self.divisions = divisions
+        self.rtol = rtol
+        self.signature = signature
+        width = 0 if signature is None else len(signature.points)
+        self.signatures = np.zeros((0, width), np.int32)
         self.store = PathBatch.from_paths([np.zeros((2, 2))] * capacity)   # all slots free
         self.slots = np.empty(0, np.int64)
         self.objectives = np.empty((0, 3))
@@ -61,15 +80,19 @@ class Repository:
         """
         # Decide on the objective vectors first and copy paths once, for the newcomers only.
         objectives = np.concatenate([self.objectives, candidates.objectives])
-        survivors = np.nonzero(nondominated_mask(objectives))[0]
+        survivors = np.nonzero(nondominated_mask(objectives, self.rtol))[0]
+        old = survivors < len(self)                  # survivors are sorted: old members first
+        signatures = np.concatenate([self.signatures[survivors[old]],
+                                     self._signatures(candidates, survivors[~old] - len(self))])
         cells = self._grid_cells(objectives[survivors])
         excess = len(survivors) - self.capacity
         if excess > 0:
             alive = np.ones(len(survivors), bool)
-            alive[self._crowded_removals(cells, excess, rng)] = False
-            survivors = survivors[alive]
+            keep = self._protected(objectives[survivors], signatures)
+            alive[self._crowded_removals(cells, excess, rng, keep)] = False
+            survivors, signatures = survivors[alive], signatures[alive]
             cells = self._grid_cells(objectives[survivors])   # the ranges may have shrunk
-        old = survivors < len(self)                  # survivors are sorted: old members first
+            old = survivors < len(self)
         kept = self.slots[survivors[old]]
         newcomers = survivors[~old] - len(self)
         taken = np.zeros(self.capacity, bool)
@@ -78,8 +101,33 @@ class Repository:
         self.store.put(free, candidates, newcomers)
         self.slots = np.concatenate([kept, free])
         self.objectives = objectives[survivors]
+        self.signatures = signatures
         self.cells = cells
         self._roulette = None
+
+    def routes(self) -> np.ndarray:
+        """(M,) route id of each member (numbered in member order; all 0 without routes)."""
+        return route_ids(self.signatures)
+
+    def _signatures(self, batch: PathBatch, rows: np.ndarray) -> np.ndarray:
+        if self.signature is None or len(rows) == 0:
+            return np.zeros((len(rows), self.signatures.shape[1]), np.int32)
+        return self.signature.of_batch(batch.points[rows])
+
+    def _protected(self, objectives: np.ndarray, signatures: np.ndarray) -> np.ndarray:
+        """(S,) bool: the members truncation must keep: the best of each objective, and each
+        route's member nearest the ideal point (objectives normalised over the set)."""
+        keep = np.zeros(len(objectives), bool)
+        keep[extremes(objectives)] = True
+        if signatures.shape[1]:
+            routes = route_ids(signatures)
+            distance = np.linalg.norm(normalised(objectives), axis=1)
+            order = np.lexsort((distance, routes))              # by route, nearest first
+            first = np.r_[True, routes[order][1:] != routes[order][:-1]]
+            keep[order[first]] = True
+        if keep.sum() > self.capacity:          # more routes than room: the first ones
+            keep[np.flatnonzero(keep)[self.capacity:]] = False
+        return keep
 
     def select(self, rng: np.random.Generator, size: int) -> np.ndarray:
         """Indices of ``size`` members drawn by the sparse-favouring roulette (REP[h])."""
@@ -98,13 +146,18 @@ class Repository:
         index = np.minimum((scaled * self.divisions).astype(np.int64), self.divisions - 1)
         return (index[:, 0] * self.divisions + index[:, 1]) * self.divisions + index[:, 2]
 
-    def _crowded_removals(self, cells: np.ndarray, excess: int, rng: np.random.Generator) -> np.ndarray:
-        """Indices of ``excess`` members removed one at a time by the crowding roulette."""
+    def _crowded_removals(self, cells: np.ndarray, excess: int, rng: np.random.Generator,
+                          protected: np.ndarray) -> np.ndarray:
+        """Indices of ``excess`` members removed one at a time by the crowding roulette, which
+        only draws unprotected members (cells count their unprotected members)."""
         # A removed member is swapped with its cell's last one, so the live members of each
         # cell stay contiguous in ``order``.
         # Plain Python: a wheel of a few hundred cells per removal is cheaper in lists than
         # in NumPy calls, and the sums are the same sequential float additions as np.cumsum's.
-        order, first, counts = (a.tolist() for a in _members_by_cell(cells))
+        removable = np.flatnonzero(~protected)
+        excess = min(excess, len(removable))
+        order, first, counts = (a.tolist() for a in _members_by_cell(cells[removable]))
+        order = removable[order].tolist()
         fitness = [float(n * n) for n in counts]
         removed = []
         for _ in range(excess):

@@ -5,6 +5,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .selection import parse_preference, route_alternatives
+
 #: Objective names, in the column order of every objectives array: length (map units),
 #: safety (negated clearance, map units, more negative is safer), smoothness (mean turning
 #: angle, degrees).
@@ -48,6 +50,9 @@ class PlanResult:
         stop_reason: one of "generations", "time_budget", "cancelled", "trivial".
         seed_time_s: wall time of the initialisation (§4.8), seconds.
         evaluations: number of candidate paths evaluated.
+        start, goal: (2,) the endpoints.
+        routes: (M,) int, the route (homotopy class, :mod:`.routes`) of each path, numbered
+            in path order: route 0 is the shortest path's.
     """
 
     paths: list
@@ -60,11 +65,21 @@ class PlanResult:
     evaluations: int = 0
     start: np.ndarray = field(default_factory=lambda: np.zeros(2))
     goal: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    routes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
     @property
     def best_path(self) -> np.ndarray:
         """The best-compromise path, (N, 2) float64."""
         return self.paths[self.best_index]
+
+    def select(self, preference: str = "knee") -> int:
+        """Index of the path a preference picks (:mod:`.selection`; ValueError if empty)."""
+        return parse_preference(preference).select(self.objectives)
+
+    def alternatives(self, limit: int) -> list[int]:
+        """The best compromise of each route, best first, at most ``limit`` indices."""
+        routes = self.routes if len(self.routes) == len(self.paths) else np.zeros(len(self.paths))
+        return route_alternatives(self.objectives, routes, limit)
 
     def __len__(self) -> int:
         return len(self.paths)

@@ -1,0 +1,79 @@
+"""Routes: which way round the obstacles a path goes (its homotopy class, told by its
+H-signature; Bhattacharya, Likhachev & Kumar 2012).
+
+All paths of a plan join the same start and goal. Put a reference point inside each obstacle
+the free space surrounds (each hole of the free space's region that holds start and goal);
+the angle a path winds around a reference point, minus the angle the straight line start →
+goal winds around it, is a whole number of turns k. The vector of these k, one per obstacle,
+is the path's signature: two paths with different signatures are not homotopic (one cannot
+be deformed into the other without crossing an obstacle), and paths with equal signatures
+are homologous, which for planning purposes is the same route: they pass every obstacle on
+the same side. (Homology is coarser than homotopy only for paths that wind around several
+obstacles in a commutator pattern, which shortest-ish paths never do.) Obstacles that touch
+the border are not holes: no path goes round them.
+
+Route ids number the distinct signatures of a set in the order of its rows, so in a result
+sorted by length route 0 is the shortest path's route.
+"""
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from .world import World
+
+
+class RouteSignature:
+    """H-signatures of paths from ``start`` to ``goal`` in ``world`` (module docstring).
+
+    Attributes:
+        points: (H, 2) a reference point strictly inside each obstacle the paths can go
+            round, map units.
+    """
+
+    def __init__(self, world: World, start: np.ndarray, goal: np.ndarray):
+        self.start = np.asarray(start, float)
+        self.goal = np.asarray(goal, float)
+        regions = set(world.region_of(np.array([self.start, self.goal])).tolist())
+        holes = [Polygon(ring) for component, region in zip(world.components, world.regions)
+                 if region in regions for ring in component.interiors]
+        self.points = (shapely.get_coordinates(shapely.point_on_surface(holes))
+                       if holes else np.empty((0, 2)))
+        self._straight = _winding(self.start[None, None], self.goal[None, None],
+                                  self.points)[0]
+
+    def of_batch(self, points: np.ndarray) -> np.ndarray:
+        """Signatures of a padded batch of paths (B, K, 2) (padding repeats the goal, adding
+        zero-length segments that wind by nothing): (B, H) int32."""
+        if len(self.points) == 0:
+            return np.zeros((len(points), 0), np.int32)
+        total = _winding(points[:, :-1], points[:, 1:], self.points)
+        return np.rint((total - self._straight) / (2 * np.pi)).astype(np.int32)
+
+    def of_paths(self, paths: list[np.ndarray]) -> np.ndarray:
+        """Signatures of (N_b, 2) paths: (B, H) int32."""
+        width = max((len(p) for p in paths), default=2)
+        padded = np.array([np.vstack([p, np.repeat(p[-1:], width - len(p), axis=0)])
+                           for p in paths]).reshape(len(paths), width, 2)
+        return self.of_batch(padded)
+
+
+def route_ids(signatures: np.ndarray) -> np.ndarray:
+    """Number the distinct rows of ``signatures`` (M, H) in order of first appearance, (M,)."""
+    if len(signatures) == 0 or signatures.shape[1] == 0:
+        return np.zeros(len(signatures), np.int64)
+    _, first, inverse = np.unique(signatures, axis=0, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    return rank[inverse.reshape(-1)]
+
+
+def _winding(a: np.ndarray, b: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Total signed angle (radians) that the segments a[..., k] → b[..., k] ((B, S, 2) each)
+    sweep around each centre (H, 2): (B, H)."""
+    ax = a[..., 0][..., None] - centres[:, 0]           # (B, S, H)
+    ay = a[..., 1][..., None] - centres[:, 1]
+    bx = b[..., 0][..., None] - centres[:, 0]
+    by = b[..., 1][..., None] - centres[:, 1]
+    return np.arctan2(ax * by - ay * bx, ax * bx + ay * by).sum(axis=1)
