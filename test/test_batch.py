@@ -12,7 +12,7 @@ def _batch(rng, lengths, width=None):
     if width is not None:
         batch = batch.padded_to(width)
     real = np.arange(batch.width - 1)[None, :] < (batch.counts - 1)[:, None]
-    batch.segments[real] = rng.uniform(0, 5, (real.sum(), 4))
+    batch.segments[real] = rng.uniform(0, 5, (real.sum(), batch.segments.shape[-1]))
     batch.objectives = rng.uniform(0, 5, (len(batch), 3))
     return batch
 

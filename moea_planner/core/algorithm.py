@@ -31,6 +31,7 @@ import numpy as np
 
 from .batch import PathBatch, evaluate, settle_safety
 from .config import PlannerConfig
+from .corridor import CorridorMeasure
 from .objectives import evaluate_path
 from .operators import Operator, SafetyGrid, paper_operators
 from .pareto import TIE_TOLERANCE, best_compromise
@@ -104,6 +105,9 @@ class Planner:
                                for p in (initial_paths or ()) if len(p) >= 2]
         self._trivial = bool(np.array_equal(self.start, self.goal))
         self._signature = None if self._trivial else RouteSignature(world, self.start, self.goal)
+        #: The corridor safety measure, or None for the paper's (eq. 3).
+        self.measure = (CorridorMeasure(self.start, self.goal, self.config.endpoint_zone)
+                        if self.config.safety == "corridor" and not self._trivial else None)
         if self._trivial:
             self.stop_reason = STOP_TRIVIAL
         self.termination.start()
@@ -172,7 +176,8 @@ class Planner:
         self._seeds.append(shortest_path(world, self.start, self.goal, checkpoint=check))
         if config.seed_safest_path:
             try:
-                safe = (widest_path(world, self.start, self.goal, checkpoint=check)
+                safe = (widest_path(world, self.start, self.goal, checkpoint=check,
+                                    measure=self.measure)
                         if config.safest_seed == "widest"
                         else safest_path(world, self.start, self.goal, checkpoint=check))
             except WouldOverrun:     # it would not fit in the time budget: plan without it
@@ -190,7 +195,7 @@ class Planner:
         paths = seeds[:config.population_size] + random_paths(
             world, self.start, self.goal, rng, n_random, lo, hi, checkpoint=check)
         pop = PathBatch.from_paths(paths)
-        feasible = evaluate(world, pop)
+        feasible = evaluate(world, pop, measure=self.measure)
         self.evaluations += len(pop)
         rep = self._new_repository()
         if warm:
@@ -201,7 +206,8 @@ class Planner:
             rep.update(self._evaluated(self._seeds[:1]), rng)
         else:
             rep.update(pop.take(np.nonzero(feasible)[0]), rng)
-        self._operators = paper_operators(config, SafetyGrid.of(world, config.safety_grid))
+        self._operators = paper_operators(config, SafetyGrid.of(world, config.safety_grid),
+                                          self.measure)
         self._pop, self._rep = pop, rep
         self.seed_time_s = self._clock() - self._t0
 
@@ -226,7 +232,7 @@ class Planner:
         if not out:
             return []
         batch = PathBatch.from_paths(out)
-        ok = evaluate(self.world, batch, exact_safety=False)
+        ok = evaluate(self.world, batch, exact_safety=False, measure=self.measure)
         return [p for p, good in zip(out, ok.tolist()) if good]
 
     def _new_repository(self) -> Repository:
@@ -236,7 +242,7 @@ class Planner:
     def _evaluated(self, paths: list[np.ndarray]) -> PathBatch:
         """The feasible ones of ``paths``, evaluated with exact objectives."""
         batch = PathBatch.from_paths(paths)
-        return batch.take(np.nonzero(evaluate(self.world, batch))[0])
+        return batch.take(np.nonzero(evaluate(self.world, batch, measure=self.measure))[0])
 
     def _current_repository(self) -> Repository:
         """REP, or while the initialisation has not finished, one holding the seeds found."""
@@ -263,7 +269,7 @@ class Planner:
             if offspring.parent_segments is not None:      # what it learnt about the parents
                 pop.segments[rows, :parents.width - 1] = offspring.parent_segments
             children = offspring.children
-            ok = evaluate(world, children, exact_safety=False)   # settled below
+            ok = evaluate(world, children, exact_safety=False, measure=self.measure)  # settled below
             self.evaluations += len(rows)
             good = None if ok.all() else np.nonzero(ok)[0]   # feasible children (None: all)
             if operator.replaces_parent:
@@ -278,7 +284,7 @@ class Planner:
         # a member of REP whatever their clearance and drop out of the update anyway.
         pop_ok = np.nonzero(~np.isnan(pop.objectives).any(axis=1))[0]
         candidates = PathBatch.stack([(pop, pop_ok)] + newpop)
-        settle_safety(world, candidates, rep.objectives)
+        settle_safety(world, candidates, rep.objectives, measure=self.measure)
         check()
         # POP's rows stay in POP: keep what settling learnt about them.
         settled = min(candidates.width, pop.width) - 1      # beyond: padding in these rows

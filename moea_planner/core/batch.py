@@ -12,7 +12,12 @@ changed (map units throughout):
   clearance is known exactly. Both are NaN when nothing is known, ``INFEASIBLE`` when the
   segment enters an obstacle or leaves the border, 0 and +inf when it is known to be free but
   its clearance was never measured, +inf for padding;
-* ``seg_crit`` (B, K−1, 2): the segment's critical point (§4.2), NaN = not yet computed.
+* ``seg_crit`` (B, K−1, 2): the segment's critical point (§4.2), NaN = not yet computed;
+* ``seg_corridor`` (B, K−1, 2), used with the corridor safety measure only
+  (:mod:`.corridor`): NaN while the segment's kind is not known, ``WHOLE`` (both) for a
+  segment with no point in the endpoint zones (its corridor clearance is its clearance),
+  +inf (both) for one wholly inside them, else bounds [lower, upper] of the clearance of its
+  part outside them (0 and +inf until measured).
 
 Edits go through :func:`splice`. A segment whose endpoints are unchanged consecutive points
 keeps its cache. A segment made by moving an endpoint or inserting a point into an original
@@ -30,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .corridor import INSIDE as INSIDE_KIND, PARTIAL as PARTIAL_KIND, WHOLE as WHOLE_KIND
+from .corridor import CorridorMeasure
 from .indexing import gather, nonzero_2d, scatter
 from .objectives import batch_length_smoothness
 from .pareto import dominated_by
@@ -38,25 +45,30 @@ from .world import World
 #: seg_clear / seg_upper marker of a segment that enters an obstacle or leaves the border.
 INFEASIBLE = -1.0
 
-#: Layout of the per-segment cache: [clearance or lower bound, upper bound, critical x, y].
-_UNKNOWN = np.array([np.nan, np.nan, np.nan, np.nan])
-_PADDING = np.array([np.inf, np.inf, np.nan, np.nan])
-_FREE_UNMEASURED = np.array([0.0, np.inf, np.nan, np.nan])     # free, clearance in [0, inf)
-_BLOCKED = np.array([INFEASIBLE, INFEASIBLE, np.nan, np.nan])
+#: seg_corridor marker of a segment with no point in the endpoint zones.
+WHOLE = -2.0
+
+#: Layout of the per-segment cache: [clearance or lower bound, upper bound, critical x, y,
+#: corridor lower, corridor upper].
+FIELDS = 6
+_UNKNOWN = np.array([np.nan, np.nan, np.nan, np.nan, np.nan, np.nan])
+_PADDING = np.array([np.inf, np.inf, np.nan, np.nan, np.inf, np.inf])
+_FREE_UNMEASURED = np.array([0.0, np.inf, np.nan, np.nan, np.nan, np.nan])   # clear in [0, inf)
+_BLOCKED = np.array([INFEASIBLE, INFEASIBLE, np.nan, np.nan, np.nan, np.nan])
 
 
 @dataclass
 class PathBatch:
     """B paths padded to K points. See the module docstring for the layout.
 
-    The three per-segment caches live in one (B, K-1, 4) array ``segments`` so that editing,
-    copying and padding touch one array; ``seg_clear``, ``seg_upper`` and ``seg_crit`` are
-    writable views of it.
+    The per-segment caches live in one (B, K-1, FIELDS) array ``segments`` so that editing,
+    copying and padding touch one array; ``seg_clear``, ``seg_upper``, ``seg_crit`` and
+    ``seg_corridor`` are writable views of it.
 
     Attributes:
         points: (B, K, 2) float64, map units.
         counts: (B,) int64, real points per row (>= 2).
-        segments: (B, K-1, 4) float64 per-segment cache.
+        segments: (B, K-1, FIELDS) float64 per-segment cache.
         objectives: (B, 3) float64 (length, safety, smoothness); NaN until evaluated.
     """
 
@@ -78,7 +90,12 @@ class PathBatch:
     @property
     def seg_crit(self) -> np.ndarray:
         """(B, K-1, 2) critical point of each segment (view)."""
-        return self.segments[..., 2:]
+        return self.segments[..., 2:4]
+
+    @property
+    def seg_corridor(self) -> np.ndarray:
+        """(B, K-1, 2) corridor clearance bounds or markers of each segment (view)."""
+        return self.segments[..., 4:]
 
     @classmethod
     def from_paths(cls, paths: list[np.ndarray]) -> "PathBatch":
@@ -95,8 +112,8 @@ class PathBatch:
 
     @classmethod
     def empty(cls, width: int = 2) -> "PathBatch":
-        return cls(np.empty((0, width, 2)), np.empty(0, np.int64), np.empty((0, width - 1, 4)),
-                   np.empty((0, 3)))
+        return cls(np.empty((0, width, 2)), np.empty(0, np.int64),
+                   np.empty((0, width - 1, FIELDS)), np.empty((0, 3)))
 
     def __len__(self) -> int:
         return len(self.counts)
@@ -172,7 +189,7 @@ class PathBatch:
         width = max(max(int(counts.max()) for _, _, counts in chosen), 2)
         total = sum(len(counts) for _, _, counts in chosen)
         points = np.empty((total, width, 2))
-        segments = np.empty((total, width - 1, 4))
+        segments = np.empty((total, width - 1, FIELDS))
         objectives = np.empty((total, 3))
         start = 0
         for b, rows, counts in chosen:
@@ -432,7 +449,8 @@ def _splice(batch: PathBatch, moved, new_xy, removed, insert_after, insert_xy, n
 
 def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray,
                            fixed: np.ndarray, point_clear: np.ndarray) -> np.ndarray:
-    """The (B, W-1, 4) segment cache of spliced ``points`` (B, W, 2) from the parents' caches.
+    """The (B, W-1, FIELDS) segment cache of spliced ``points`` (B, W, 2) from the parents'
+    caches.
 
     key (B, W): 2j / 2j + 1 / -1 as in :func:`splice`; fixed (B, W): unmoved original point;
     point_clear (B, W): known clearance of new points (NaN = unknown).
@@ -443,7 +461,7 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
     unchanged = (left >= 0) & (left % 2 == 0) & (right == left + 2) & fixed[:, :-1] & fixed[:, 1:]
     derived = ((left >= 0) & (right > left) & (right <= 2 * source + 2) & ~unchanged
                & (left // 2 < (batch.counts - 1)[:, None]))
-    old = gather(batch.segments, np.arange(len(source))[:, None], source)   # (B, W-1, 4)
+    old = gather(batch.segments, np.arange(len(source))[:, None], source)   # (B, W-1, F)
     segments = np.where(unchanged[..., None], old, _UNKNOWN)
     if derived.any():
         W = key.shape[1]
@@ -463,7 +481,7 @@ def _derive_segment_caches(batch: PathBatch, points: np.ndarray, key: np.ndarray
 
 def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarray,
                     p1: np.ndarray, ends: np.ndarray, point_clear: np.ndarray | None) -> np.ndarray:
-    """Cache entries (N, 4) of new segments p0[i]→p1[i] (N, 2) derived from parent segment
+    """Cache entries (N, FIELDS) of new segments p0[i]→p1[i] (N, 2) derived from parent segment
     s[i] of row b[i] (module docstring): lower bound = its clearance minus the farther end's
     distance to it; upper bound = its upper bound plus the larger end displacement where both
     ends are its own (moved) ends (``ends``), else +inf, capped by ``point_clear`` (known
@@ -485,11 +503,11 @@ def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarr
     upper = np.where(ends, old[:, 1] + shift, np.inf)
     if point_clear is not None:
         upper = np.fmin(upper, point_clear)
-    out = np.empty((len(b), 4))
+    out = np.empty((len(b), FIELDS))
     ok = (lower > 0) & points_differ(p0, p1)
     out[:, 0] = np.where(ok, lower, np.nan)
     out[:, 1] = np.where(ok, np.maximum(upper, lower), np.nan)
-    out[:, 2:] = np.nan
+    out[:, 2:] = np.nan                   # no critical point, corridor kind unknown
     return out
 
 
@@ -510,7 +528,8 @@ def _squared_distance_to_segment(p: np.ndarray, a: np.ndarray, abx: np.ndarray,
     return dx * dx + dy * dy
 
 
-def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np.ndarray:
+def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True,
+             measure: CorridorMeasure | None = None) -> np.ndarray:
     """Fill the clearance caches and objectives of every row; return feasibility (B,) bool.
 
     Segments with nothing cached get one vectorised feasibility query (``covers``); a free
@@ -520,7 +539,8 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
     exact. With ``exact_safety`` the safety objective is made exact by
     :func:`settle_safety`; without, rows whose minimum clearance is not yet pinned down get
     the pessimistic safety −min(lower bounds) until ``settle_safety`` runs. Infeasible rows
-    get NaN objectives.
+    get NaN objectives. With a corridor ``measure`` the safety objective is the corridor
+    clearance (segments wholly inside the endpoint zones do not count).
     """
     b, j = nonzero_2d(np.isnan(batch.seg_clear))          # segments with nothing cached
     if len(b):
@@ -537,17 +557,55 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True) -> np
     length, smooth = batch_length_smoothness(batch.points, batch.counts)
     objectives = np.empty((len(batch), 3))
     objectives[:, 0], objectives[:, 2] = length, smooth
-    np.negative(least, out=objectives[:, 1])
+    if measure is None:
+        np.negative(least, out=objectives[:, 1])
+    else:     # segments of a kind not known yet count with their clearance (a lower bound)
+        rows = np.arange(len(batch))
+        np.negative(_corridor_bounds(batch, rows, measure, classify=False)[0].min(axis=1),
+                    out=objectives[:, 1])
     if not feasible.all():                  # boolean assignment costs more than the test
         objectives[~feasible] = np.nan
     batch.objectives = objectives
     if exact_safety:
-        settle_safety(world, batch)
+        settle_safety(world, batch, measure=measure)
     return feasible
 
 
+def classify_corridor(batch: PathBatch, rows: np.ndarray, measure: CorridorMeasure) -> None:
+    """Fill in the corridor kind (``seg_corridor``) of the given rows' segments that have
+    none yet, in place."""
+    sub = batch.segments[rows]
+    r, j = np.nonzero(np.isnan(sub[..., 4]))
+    if len(r) == 0:
+        return
+    b = rows[r]
+    kinds = measure.kinds(gather(batch.points, b, j), gather(batch.points, b, j + 1))
+    values = np.select([kinds == WHOLE_KIND, kinds == INSIDE_KIND], [WHOLE, np.inf], 0.0)
+    upper = np.where(kinds == PARTIAL_KIND, np.inf, values)
+    batch.segments[b, j, 4] = values
+    batch.segments[b, j, 5] = upper
+
+
+def _corridor_bounds(batch: PathBatch, rows: np.ndarray, measure: CorridorMeasure,
+                     classify: bool = True):
+    """Bounds of the corridor clearance of the given rows' segments, (n, K-1) each: a whole
+    segment's clearance bounds, a partial one's corridor bounds (its clearance bounds the
+    corridor clearance from below too), +inf for one inside the zones. Without ``classify``
+    a segment of unknown kind gets its clearance as lower bound and +inf as upper."""
+    if classify:
+        classify_corridor(batch, rows, measure)
+    seg = batch.segments[rows]
+    kind = seg[..., 4]
+    whole = kind == WHOLE
+    lower = np.where(whole, seg[..., 0], np.fmax(seg[..., 0], kind))
+    upper = np.where(whole, seg[..., 1], np.fmax(seg[..., 5], -np.inf))
+    if not classify:
+        upper = np.where(np.isnan(kind), np.inf, upper)
+    return lower, upper
+
+
 def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None = None,
-                  rounds: int = 1) -> None:
+                  rounds: int = 1, measure: CorridorMeasure | None = None) -> None:
     """Make the safety objective of the evaluated feasible rows exact, in place.
 
     A row's minimum clearance lies between the least lower bound and the least upper bound
@@ -563,14 +621,18 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
     operator 19 000 more (the query also caches each critical point); with 1 round 44 000 +
     49 000; with 3 rounds 31 000 + 56 000. One round costs the fewest instructions
     (callgrind, 30 generations: 1 947 M / 1 897 M / 1 946 M): every round is another pass over
-    the open rows.
+    the open rows. With a corridor ``measure`` the same holds for the corridor clearance
+    (a partial segment's exact value is the clearance of its part outside the zones).
     """
     # Rows still open (feasible, with segments that may hold the minimum, not yet beaten):
     # a row leaves for good once it has no loose segment, since only querying its own
     # segments changes its bounds.
     open_rows = np.nonzero(~np.isnan(batch.objectives).any(axis=1))[0]
     for round_ in range(rounds + 1):
-        lower, upper = batch.seg_clear[open_rows], batch.seg_upper[open_rows]
+        if measure is None:
+            lower, upper = batch.seg_clear[open_rows], batch.seg_upper[open_rows]
+        else:
+            lower, upper = _corridor_bounds(batch, open_rows, measure)
         ceiling = upper.min(axis=1)
         loose = (upper > lower) & (lower < ceiling[:, None])
         still = loose.any(axis=1)
@@ -586,11 +648,34 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
         else:
             b, j = nonzero_2d(loose)
             b = open_rows[b]
-        # The critical point comes with the exact clearance for little more: the safety
-        # operator will not have to ask for it again.
-        crit, clear = world.critical_points(gather(batch.points, b, j), gather(batch.points, b, j + 1))
-        exact = np.empty((len(b), 4))
+        measure_segments(world, batch, b, j, measure)
+        if measure is None:
+            batch.objectives[open_rows, 1] = -batch.seg_clear[open_rows].min(axis=1)
+        else:
+            batch.objectives[open_rows, 1] = -_corridor_bounds(batch, open_rows,
+                                                               measure)[0].min(axis=1)
+
+
+def measure_segments(world: World, batch: PathBatch, b: np.ndarray, j: np.ndarray,
+                     measure: CorridorMeasure | None = None) -> None:
+    """Exact clearance and critical point of segments (b, j) (with a corridor measure:
+    partial segments get their exact corridor clearance instead), in place. The critical
+    point comes with the exact clearance for little more: the safety operator will not have
+    to ask for it again."""
+    a_pts, b_pts = gather(batch.points, b, j), gather(batch.points, b, j + 1)
+    partial = np.zeros(len(b), bool)
+    if measure is not None:
+        kind = batch.segments[b, j, 4]
+        partial = (kind != WHOLE) & (kind < np.inf)
+    if partial.any():
+        clear, _ = measure.clearance(world, a_pts[partial], b_pts[partial])
+        batch.segments[b[partial], j[partial], 4] = clear
+        batch.segments[b[partial], j[partial], 5] = clear
+    full = ~partial
+    if full.any():
+        bf, jf = b[full], j[full]
+        crit, clear = world.critical_points(a_pts[full], b_pts[full])
+        exact = gather(batch.segments, bf, jf)
         exact[:, 0] = exact[:, 1] = clear
-        exact[:, 2:] = crit
-        scatter(batch.segments, b, j, exact)
-        batch.objectives[open_rows, 1] = -batch.seg_clear[open_rows].min(axis=1)
+        exact[:, 2:4] = crit
+        scatter(batch.segments, bf, jf, exact)

@@ -17,6 +17,9 @@ OPERATOR_NAMES = ("safety", "shortest", "mutation", "smoothness", "shortness", "
 #: Ways to build the safest initial path (see ``PlannerConfig.safest_seed``).
 SAFEST_SEEDS = ("grid", "widest")
 
+#: Safety measures (see ``PlannerConfig.safety``).
+SAFETY_MEASURES = ("path", "corridor")
+
 
 #: Upper limits of the size fields, far above any useful value; beyond them the arrays a run
 #: allocates (padded path batches, the safety grid's (cells + 2)² cache of 32 bytes per cell)
@@ -59,6 +62,13 @@ class PlannerConfig:
             segments that set the path's clearance instead of every segment (paper: every
             segment, False). Faster but a slightly lower hypervolume (``bench_core.py
             --bottleneck-only``, docs/performance.md), so off.
+        safety: how the safety objective measures clearance: ``"path"`` (paper eq. 3: the
+            minimum over the whole path) or ``"corridor"`` (beyond the paper: the minimum
+            over the path's points farther than ``endpoint_zone`` from both start and goal;
+            :mod:`.corridor`). The operators and the safest seed optimise the measure chosen.
+        endpoint_zone: radius of the zones around start and goal that the corridor measure
+            leaves out, map units (metres for ROS maps); at most a quarter of the start–goal
+            distance is used.
     """
 
     population_size: int = 80
@@ -80,6 +90,8 @@ class PlannerConfig:
     seed_shortest_path: bool = True
     safest_seed: str = "widest"
     safety_bottleneck_only: bool = False
+    safety: str = "path"
+    endpoint_zone: float = 1.0
 
     def operator_probabilities(self) -> tuple[float, ...]:
         """Probabilities of the six operators in §4.1 order (see ``OPERATOR_NAMES``)."""
@@ -122,6 +134,11 @@ class PlannerConfig:
                 raise ConfigError(name, getattr(self, name), "must be a bool")
         if self.safest_seed not in SAFEST_SEEDS:
             raise ConfigError("safest_seed", self.safest_seed, f"must be one of {SAFEST_SEEDS}")
+        if self.safety not in SAFETY_MEASURES:
+            raise ConfigError("safety", self.safety, f"must be one of {SAFETY_MEASURES}")
+        if not _is_real(self.endpoint_zone) or self.endpoint_zone < 0:
+            raise ConfigError("endpoint_zone", self.endpoint_zone,
+                              "must be a finite distance >= 0 (map units)")
         return self
 
 

@@ -52,17 +52,22 @@ def path_smoothness(points: np.ndarray) -> float:
     return float(angles.mean()) if len(angles) else 0.0
 
 
-def path_safety(world: World, points: np.ndarray) -> float:
-    """Eq. (3): −(minimum clearance of any segment of points (N, 2)), map units."""
+def path_safety(world: World, points: np.ndarray, measure=None) -> float:
+    """Eq. (3): −(minimum clearance of any segment of points (N, 2)), map units; with a
+    :class:`~.corridor.CorridorMeasure`, minus the corridor clearance instead."""
     points = np.asarray(points, dtype=float)
     if len(points) < 2:
         return -float(world.point_clearance(points).min())
+    if measure is not None:
+        return -measure.path_clearance(world, points)
     return -float(world.segment_clearance(points[:-1], points[1:]).min())
 
 
-def evaluate_path(world: World, points: np.ndarray) -> np.ndarray:
-    """(length, safety, smoothness) of one path, points (N, 2) -> (3,) float64."""
-    return np.array([path_length(points), path_safety(world, points), path_smoothness(points)])
+def evaluate_path(world: World, points: np.ndarray, measure=None) -> np.ndarray:
+    """(length, safety, smoothness) of one path, points (N, 2) -> (3,) float64 (safety by
+    ``measure``: None = eq. 3, or a :class:`~.corridor.CorridorMeasure`)."""
+    return np.array([path_length(points), path_safety(world, points, measure),
+                     path_smoothness(points)])
 
 
 def batch_length_smoothness(points: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,10 +18,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .batch import PathBatch, points_differ, splice, split_points
+from .corridor import INSIDE as CORRIDOR_INSIDE, PARTIAL as CORRIDOR_PARTIAL, CorridorMeasure
 from .indexing import gather, gather_field, nonzero_2d, scatter
 from .objectives import _angle_between
 from .seeding import sample_free_points
 from .world import World
+
+#: Eq. (8) shrink steps of the position update tested in one GEOS call per pending point.
+_SHRINK_LOOKAHEAD = 5
 
 #: Offsets of the 8 neighbouring cells of the safety grid (§4.2).
 _NEIGHBOURS = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy])
@@ -87,7 +91,8 @@ class SafetyGrid:
 
 
 def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: SafetyGrid,
-           bottleneck_only: bool = False) -> tuple[PathBatch, np.ndarray]:
+           bottleneck_only: bool = False, measure: CorridorMeasure | None = None
+           ) -> tuple[PathBatch, np.ndarray]:
     """§4.2: move each segment's critical point to the safest of its safety-grid neighbours.
 
     For every segment the critical point (its point closest to an obstacle or the border) is
@@ -99,7 +104,11 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     turn; only a rotation point shared by two segments could see both, and both then propose
     the same move).
 
-    Returns the children and the parents' segment cache (B, K−1, 4) completed with the
+    With a corridor ``measure`` (:mod:`.corridor`) segments wholly inside the endpoint zones
+    are left alone, and a segment crossing a zone's edge uses the critical point and
+    clearance of its part outside the zones.
+
+    Returns the children and the parents' segment cache (B, K−1, F) completed with the
     critical points and exact clearances this call computed (a new array where it learnt
     something, else ``parents.segments`` itself; ``parents`` is never modified), so the caller
     can keep them for the parents' later use.
@@ -116,8 +125,8 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     rows, segs = nonzero_2d(seg_real)
     a = gather(parents.points, rows, segs)
     b = gather(parents.points, rows, segs + 1)
-    cache = gather(parents.segments, rows, segs)          # (S, 4): clear, upper, critical x, y
-    critical = cache[:, 2:]
+    cache = gather(parents.segments, rows, segs)    # (S, F): clear, upper, critical x, y, ...
+    critical = cache[:, 2:4]
     # The move needs each segment's exact clearance: the query that finds the critical point
     # gives it, for segments that only had bounds.
     unknown = np.isnan(critical[:, 0]) | (cache[:, 1] > cache[:, 0])
@@ -130,8 +139,18 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
         scatter(segments, rows[unknown], segs[unknown], cache[unknown])
         # The children derive their segment caches from what was just learnt.
         parents = PathBatch(parents.points, parents.counts, segments, parents.objectives)
+    clearance = cache[:, 0]
+    refine = np.ones(len(rows), bool)
+    if measure is not None:
+        critical, clearance = critical.copy(), clearance.copy()
+        kinds = measure.kinds(a, b)
+        refine = kinds != CORRIDOR_INSIDE
+        near = np.minimum(_norms(critical - measure.start), _norms(critical - measure.goal))
+        own = np.flatnonzero((kinds == CORRIDOR_PARTIAL) & (near <= measure.zone))
+        if len(own):
+            clearance[own], critical[own] = measure.clearance(world, a[own], b[own])
     target, target_clear = grid.best_neighbour(critical)
-    improved = target_clear > np.maximum(cache[:, 0], 0.0)
+    improved = refine & (target_clear > np.maximum(clearance, 0.0))
     tol = 1e-12 * float(world.extent.max())
     off_a, off_b = np.abs(critical - a), np.abs(critical - b)      # per axis; no length-2 reduce
     at_a = (off_a[:, 0] <= tol) & (off_a[:, 1] <= tol)
@@ -304,15 +323,29 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
         moved_after = _norms(after - gather(parents.points, rows, cols + 1))
         limit = np.where((clear_before > moved_before) & (clear_after > moved_after),
                          np.minimum(clear_before, clear_after), -np.inf)
-        pending = np.arange(len(rows))
-        for _ in range(max_shrink_steps):
-            ok = _move_ok(world, here[pending], cand[pending], before[pending], after[pending],
-                          limit[pending])
-            pending = pending[~ok]
-            if len(pending) == 0:
-                break
-            r3 = rng.random((len(pending), 1))
-            cand[pending] = r3 * here[pending] + (1 - r3) * cand[pending]
+        ok = _move_ok(world, here, cand, before, after, limit)
+        pending = np.flatnonzero(~ok)
+        tested = 1
+        # The shrink steps of the points still pending are tested several at a time: the
+        # chain of eq. (8) candidates is drawn ahead (the same chain the step-by-step loop
+        # would draw) and each point takes its first feasible one; fewer, larger GEOS calls.
+        while len(pending) and tested < max_shrink_steps:
+            steps = min(_SHRINK_LOOKAHEAD, max_shrink_steps - tested)
+            r3 = rng.random((len(pending), steps, 1))
+            chain = np.empty((len(pending), steps, 2))
+            previous = cand[pending]
+            for k in range(steps):
+                previous = r3[:, k] * here[pending] + (1 - r3[:, k]) * previous
+                chain[:, k] = previous
+            flat = np.repeat(pending, steps)
+            ok = _move_ok(world, here[flat], chain.reshape(-1, 2), before[flat], after[flat],
+                          limit[flat], point_test=True).reshape(-1, steps)
+            found = ok.any(axis=1)
+            first = np.argmax(ok, axis=1)
+            cand[pending[found]] = chain[np.flatnonzero(found), first[found]]
+            cand[pending[~found]] = chain[~found, -1]
+            pending = pending[~found]
+            tested += steps
         cand[pending] = here[pending]
         changed = points_differ(cand, here)
         scatter(points, rows, cols, cand)
@@ -322,13 +355,18 @@ def position_update(world: World, parents: PathBatch, rng: np.random.Generator,
 
 
 def _move_ok(world: World, here: np.ndarray, cand: np.ndarray, before: np.ndarray,
-             after: np.ndarray, limit: np.ndarray) -> np.ndarray:
+             after: np.ndarray, limit: np.ndarray, point_test: bool = False) -> np.ndarray:
     """Whether each candidate cand[i] and both its segments before[i] → cand[i] → after[i]
     are free, (N,) bool: by the within-clearance shortcut (a move below limit[i]) or Shapely
-    (two covered segments also prove their common point free; a point test first costs more
-    than it spares: on potholes E only ~3 % of the candidates lie inside an obstacle)."""
+    (two covered segments also prove their common point free). With ``point_test`` the
+    candidate points are tested first and only the free ones' segments go to ``covers``: that
+    pays for the shrink steps of points that already failed (a point on an obstacle's edge
+    moving into it), not for first moves (on potholes E only ~3 % of them lie inside an
+    obstacle)."""
     ok = limit > _norms(cand - here)
     exact = np.flatnonzero(~ok)
+    if point_test and len(exact):
+        exact = exact[world.is_free(cand[exact])]
     if len(exact):
         both = world.segments_free(np.concatenate([before[exact], cand[exact]]),
                                    np.concatenate([cand[exact], after[exact]]))
@@ -395,16 +433,19 @@ class SafetyOperator(Operator):
 
     name = "safety"
 
-    def __init__(self, probability: float, grid: SafetyGrid, bottleneck_only: bool = False):
+    def __init__(self, probability: float, grid: SafetyGrid, bottleneck_only: bool = False,
+                 measure: CorridorMeasure | None = None):
         super().__init__(probability)
         self.grid = grid
         self.bottleneck_only = bottleneck_only
+        self.measure = measure
 
     def applicable(self, batch: PathBatch) -> np.ndarray:
         return np.ones(len(batch), bool)          # a straight path has a critical point too
 
     def refine(self, world: World, parents: PathBatch, rng: np.random.Generator) -> Offspring:
-        children, segments = safety(world, parents, rng, self.grid, self.bottleneck_only)
+        children, segments = safety(world, parents, rng, self.grid, self.bottleneck_only,
+                                    self.measure)
         return Offspring(children, None if segments is parents.segments else segments)
 
 
@@ -461,10 +502,12 @@ class PositionUpdateOperator(Operator):
                                          self.max_shrink_steps))
 
 
-def paper_operators(config, grid: SafetyGrid) -> tuple[Operator, ...]:
+def paper_operators(config, grid: SafetyGrid,
+                    measure: CorridorMeasure | None = None) -> tuple[Operator, ...]:
     """The six operators of §4.1 in the order they are applied, with ``config``'s
-    probabilities (a :class:`~.config.PlannerConfig`)."""
-    return (SafetyOperator(config.p_safety, grid, config.safety_bottleneck_only),
+    probabilities (a :class:`~.config.PlannerConfig`); the safety operator refines the
+    clearance ``measure`` (None: the paper's)."""
+    return (SafetyOperator(config.p_safety, grid, config.safety_bottleneck_only, measure),
             ShortestOperator(config.p_shortest),
             MutationOperator(config.p_mutation),
             SmoothnessOperator(config.p_smoothness),

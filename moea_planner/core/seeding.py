@@ -26,6 +26,7 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
+from .corridor import CorridorMeasure
 from .errors import InvalidMapError
 from .termination import Checkpoint, no_checkpoint
 from .visibility import VisibilityGraph
@@ -135,7 +136,8 @@ def safest_path(world: World, start: np.ndarray, goal: np.ndarray, cells: int = 
 
 
 def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_tol: float = 1e-3,
-                         quad_segs: int = 4, *, checkpoint: Checkpoint = no_checkpoint):
+                         quad_segs: int = 4, *, checkpoint: Checkpoint = no_checkpoint,
+                         measure: CorridorMeasure | None = None):
     """The largest clearance c any start → goal path can keep, and the region it moves in.
 
     c is the largest value for which start and goal stay in one connected part of the free
@@ -145,6 +147,12 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
     (c, region) where region is the eroded component holding both at c·(1 − rel_tol), or None
     when c is 0. ``checkpoint.reserve`` is called before every erosion (a
     :class:`~.termination.Checkpoint` or :data:`~.termination.no_checkpoint`).
+
+    With a corridor ``measure`` the clearance only counts outside the endpoint zones: c is the
+    largest value for which start and goal connect in the eroded free space joined with the
+    free space inside the two zones, and may exceed the endpoints' own clearance. Its upper
+    bound for the bisection is then the largest clearance on either zone's circle (every path
+    crosses both circles), from 256 samples plus the Lipschitz margin between them.
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     s, g = shapely.Point(start), shapely.Point(goal)
@@ -154,17 +162,31 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
     # the free space's size), so that a time budget is not overrun by one.
     longest = [_BUFFER_SECONDS_PER_VERTEX * float(shapely.get_num_coordinates(world.free))]
 
+    zones = None
+    if measure is not None and measure.zone > 0:
+        discs = shapely.buffer(shapely.points(np.array([start, goal])), measure.zone, quad_segs=16)
+        zones = shapely.intersection(world.free, shapely.union_all(discs))
+
     def component(c: float):
         checkpoint.reserve(longest[0])
         t0 = time.perf_counter()
         eroded = eroded_free_space(world, c, quad_segs)
+        if zones is not None:
+            eroded = eroded.union(zones)
         longest[0] = max(longest[0], time.perf_counter() - t0)
         for part in getattr(eroded, "geoms", [eroded]):
             if part.intersects(s) and part.intersects(g):
                 return part
         return None
 
-    hi = float(world.point_clearance(np.array([start, goal])).min())
+    if zones is None:
+        hi = float(world.point_clearance(np.array([start, goal])).min())
+    else:
+        angle = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
+        ring = np.column_stack([np.cos(angle), np.sin(angle)]) * measure.zone
+        margin = measure.zone * np.pi / 256          # half the spacing of the samples
+        hi = min(float(world.point_clearance(centre + ring).max()) + margin
+                 for centre in (start, goal))
     lo = 0.0
     if hi > 0 and component(hi) is not None:
         lo = hi
@@ -189,18 +211,20 @@ def eroded_free_space(world: World, c: float, quad_segs: int = 4):
 
 
 def widest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
-                checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
+                checkpoint: Checkpoint = no_checkpoint,
+                measure: CorridorMeasure | None = None) -> np.ndarray:
     """The shortest of the paths that keep the largest possible clearance, (N, 2) float64.
 
     An alternative to :func:`safest_path` (beyond the paper): the exact shortest path inside
     the region of :func:`clearance_bottleneck`. The buffer's arcs are chords of about π/8, so
     the path may pass about 2 % closer than c to an obstacle corner: its clearance is within
-    about 2.5 % of the best possible.
+    about 2.5 % of the best possible. With a corridor ``measure`` it is the corridor
+    bottleneck path (clearance counted outside the endpoint zones only).
 
     Raises:
         NoValidPathError: start and goal are not connected.
     """
-    _, region = clearance_bottleneck(world, start, goal, checkpoint=checkpoint)
+    _, region = clearance_bottleneck(world, start, goal, checkpoint=checkpoint, measure=measure)
     if region is not None:
         path = shortest_path(World(region), start, goal, checkpoint=checkpoint)
         if world.path_free(path):
