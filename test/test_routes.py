@@ -84,3 +84,19 @@ def test_truncation_keeps_each_objectives_best_and_each_route():
     assert len(result) <= 3
     assert result.objectives[:, 0].min() == pytest.approx(exact, rel=1e-12)
     assert reference.objectives[:, 0].min() == pytest.approx(exact, rel=1e-12)
+
+
+def test_route_seeds_find_the_other_classes_by_blocking_corridors():
+    from moea_planner.core.seeding import route_seeds
+
+    for world, classes in ((_two_class_world(), 2), (_three_class_world(), 3)):
+        first = shortest_path(world, START, GOAL)
+        others = route_seeds(world, START, GOAL, first, 5)
+        signature = RouteSignature(world, START, GOAL)
+        ids = route_ids(signature.of_paths([first] + others))
+        assert len(others) == classes - 1 and sorted(set(ids.tolist())) == list(range(classes))
+        for path in others:
+            assert world.path_free(path) and path[0].tolist() == START.tolist()
+    # No obstacle between: blocking the straight line leaves no way round (border to border).
+    open_world = World.from_coordinates([], bounds=[0, 0, 20, 10])
+    assert route_seeds(open_world, START, GOAL, np.array([START, GOAL]), 2) == []

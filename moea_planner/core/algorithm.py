@@ -38,7 +38,7 @@ from .pareto import TIE_TOLERANCE, best_compromise
 from .repository import Repository
 from .routes import RouteSignature, route_ids
 from .result import STOP_TRIVIAL, PlanResult, Progress
-from .seeding import random_paths, safest_path, shortest_path, widest_path
+from .seeding import random_paths, route_seeds, safest_path, shortest_path, widest_path
 from .termination import (Checkpoint, Clock, Interrupted, Termination, WouldOverrun,
                           default_termination)
 from .world import World
@@ -184,6 +184,8 @@ class Planner:
                 safe = None
             if safe is not None:
                 self._seeds.append(safe)
+        self._seeds += route_seeds(world, self.start, self.goal, self._seeds[0],
+                                   config.route_seeds, checkpoint=check)
         seeds = self._seeds if config.seed_shortest_path else self._seeds[1:]
         warm = self._repaired(self._initial_paths, check)
         room = max(config.population_size - len(seeds), 0)

@@ -25,7 +25,7 @@ SAFETY_MEASURES = ("path", "corridor")
 #: allocates (padded path batches, the safety grid's (cells + 2)² cache of 32 bytes per cell)
 #: would take gigabytes and fail deep inside NumPy instead of with a clear message.
 SIZE_LIMITS = {"population_size": 100_000, "repository_size": 100_000, "grid_divisions": 10_000,
-               "safety_grid": 4_000, "random_rotation_points": 1_000}
+               "safety_grid": 4_000, "random_rotation_points": 1_000, "route_seeds": 20}
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,9 @@ class PlannerConfig:
         endpoint_zone: radius of the zones around start and goal that the corridor measure
             leaves out, map units (metres for ROS maps); at most a quarter of the start–goal
             distance is used.
+        route_seeds: beyond the paper: how many shortest paths of other routes (homotopy
+            classes) join the initial population, found by blocking the corridors of those
+            found before (:func:`~.seeding.route_seeds`); 0 = none.
     """
 
     population_size: int = 80
@@ -92,6 +95,7 @@ class PlannerConfig:
     safety_bottleneck_only: bool = False
     safety: str = "path"
     endpoint_zone: float = 1.0
+    route_seeds: int = 2
 
     def operator_probabilities(self) -> tuple[float, ...]:
         """Probabilities of the six operators in §4.1 order (see ``OPERATOR_NAMES``)."""
@@ -104,6 +108,10 @@ class PlannerConfig:
     def validate(self) -> "PlannerConfig":
         """Check every field (sizes also against :data:`SIZE_LIMITS`); raise ``ConfigError``
         naming the first bad field and value."""
+        if isinstance(self.route_seeds, bool) or not isinstance(self.route_seeds, int) \
+                or not 0 <= self.route_seeds <= SIZE_LIMITS["route_seeds"]:
+            raise ConfigError("route_seeds", self.route_seeds,
+                              f"must be an integer in 0..{SIZE_LIMITS['route_seeds']}")
         for name in ("population_size", "generations", "repository_size", "grid_divisions",
                      "safety_grid", "max_shrink_steps"):
             value = getattr(self, name)

@@ -27,7 +27,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
 from .corridor import CorridorMeasure
-from .errors import InvalidMapError
+from .errors import InvalidMapError, NoValidPathError
+from .routes import RouteSignature
 from .termination import Checkpoint, no_checkpoint
 from .visibility import VisibilityGraph
 from .world import World, polygon_union
@@ -114,6 +115,78 @@ def _walk_back(pred: np.ndarray, target: int) -> list[int]:
     while pred[order[-1]] >= 0:
         order.append(int(pred[order[-1]]))
     return order[::-1]
+
+
+def route_seeds(world: World, start: np.ndarray, goal: np.ndarray, first: np.ndarray,
+                count: int, *, checkpoint: Checkpoint = no_checkpoint) -> list[np.ndarray]:
+    """Up to ``count`` shortest paths of other routes (beyond the paper: the k best routes by
+    blocking corridors). After the exact shortest path ``first``, the corridor of the last
+    path found is blocked by a barrier across the free space at its middle (perpendicular to
+    it at half its length, from the obstacle on one side to the one on the other) and the
+    shortest path avoiding every barrier so far is searched again; a path of a route already
+    found is not kept. Stops early when no path avoids the barriers.
+    """
+    if count <= 0:
+        return []
+    graph = VisibilityGraph.of(world, checkpoint)
+    signature = RouteSignature(world, start, goal)
+    seen = {signature.of_paths([first])[0].tobytes()}
+    found, barriers, last = [], [], first
+    for _ in range(2 * count):
+        if len(found) >= count:
+            break
+        barrier = _barrier_across(world, last)
+        if barrier is None:
+            break
+        barriers.append(barrier)
+        try:
+            last = graph.shortest_path(start, goal, checkpoint, np.array(barriers))
+        except NoValidPathError:
+            break
+        key = signature.of_paths([last])[0].tobytes()
+        if key not in seen:
+            seen.add(key)
+            found.append(last)
+    return found
+
+
+def _barrier_across(world: World, path: np.ndarray) -> np.ndarray | None:
+    """A segment (2, 2) that blocks the path's corridor and no other: from the path's bend
+    nearest its middle (an obstacle corner the path goes round) away from that obstacle, along
+    the outer bisector of the turn, to the nearest boundary point; for a path without bends,
+    across the free space through its middle, perpendicular to it. None where no boundary
+    lies that way (or the path has no length)."""
+    steps = np.diff(path, axis=0)
+    lengths = np.hypot(steps[:, 0], steps[:, 1])
+    total = float(lengths.sum())
+    if total <= 0:
+        return None
+    reach = 2.0 * float(np.hypot(*world.extent))
+    tiny = 1e-9 * reach
+    if len(path) > 2:
+        at = np.cumsum(lengths)[:-1]                    # arc length of each bend
+        k = int(np.argmin(np.abs(at - 0.5 * total))) + 1
+        incoming = steps[k - 1] / lengths[k - 1]
+        outgoing = steps[k] / lengths[k]
+        outward = incoming - outgoing
+        norm = float(np.hypot(*outward))
+        if norm > 1e-12:
+            origin, direction = path[k], outward / norm
+            ray = shapely.LineString([origin, origin + reach * direction])
+            along = (shapely.get_coordinates(shapely.intersection(ray, world.boundary))
+                     - origin) @ direction
+            along = along[along > tiny]
+            return None if len(along) == 0 else np.array([origin, origin + along.min() * direction])
+    k = min(int(np.searchsorted(np.cumsum(lengths), 0.5 * total)), len(steps) - 1)
+    t = steps[k] / lengths[k]
+    middle = path[k] + (0.5 * total - (np.cumsum(lengths)[k] - lengths[k])) * t
+    normal = np.array([-t[1], t[0]])
+    ray = shapely.LineString([middle - reach * normal, middle + reach * normal])
+    along = (shapely.get_coordinates(shapely.intersection(ray, world.boundary)) - middle) @ normal
+    below, above = along[along < -tiny], along[along > tiny]
+    if len(below) == 0 or len(above) == 0:
+        return None
+    return np.array([middle + below.max() * normal, middle + above.min() * normal])
 
 
 def safest_path(world: World, start: np.ndarray, goal: np.ndarray, cells: int = 20,

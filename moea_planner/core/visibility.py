@@ -76,6 +76,21 @@ def reflex_vertices(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray, n
             np.concatenate(regions).astype(np.int64))
 
 
+def crosses(a: np.ndarray, b: np.ndarray, barriers: np.ndarray) -> np.ndarray:
+    """Whether each segment a[i] → b[i] ((N, 2) each) meets any of the barrier segments
+    (Q, 2, 2), touching included: (N,) bool."""
+    if len(barriers) == 0 or len(a) == 0:
+        return np.zeros(len(a), bool)
+    c, d = barriers[None, :, 0], barriers[None, :, 1]                 # (1, Q, 2)
+    p, q = a[:, None], b[:, None]                                     # (N, 1, 2)
+
+    def orient(o, x, y):
+        return ((x[..., 0] - o[..., 0]) * (y[..., 1] - o[..., 1])
+                - (x[..., 1] - o[..., 1]) * (y[..., 0] - o[..., 0]))
+    meet = ((orient(p, q, c) * orient(p, q, d) <= 0) & (orient(c, d, p) * orient(c, d, q) <= 0))
+    return meet.any(axis=1)
+
+
 def tangent(end: np.ndarray, other: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
     """Whether the edge end → other leaves the reflex vertex ``end`` without entering the
     obstacle locally: both boundary neighbours of ``end`` lie on one side of the edge's line.
@@ -176,18 +191,22 @@ class VisibilityGraph:
         self.check(np.arange(len(self)), checkpoint)
 
     def shortest_path(self, start: np.ndarray, goal: np.ndarray,
-                      checkpoint: Checkpoint = no_checkpoint) -> np.ndarray:
+                      checkpoint: Checkpoint = no_checkpoint,
+                      barriers: np.ndarray | None = None) -> np.ndarray:
         """Exact Euclidean shortest collision-free path, (N, 2) float64, start and goal
-        included.
+        included. ``barriers`` (Q, 2, 2): segments the path must not touch (per query: the
+        map's edge states stay valid without them).
 
         Raises:
             NoValidPathError: no free route joins start and goal.
         """
         world = self.world
         start, goal = np.asarray(start, float), np.asarray(goal, float)
-        if world.segments_free(start[None], goal[None])[0]:
+        barriers = np.empty((0, 2, 2)) if barriers is None else np.asarray(barriers, float)
+        if (not crosses(start[None], goal[None], barriers)[0]
+                and world.segments_free(start[None], goal[None])[0]):
             return np.vstack([start, goal])
-        search = _Search(self, start, goal, checkpoint)
+        search = _Search(self, start, goal, checkpoint, barriers)
         route = search.run()
         if route is None:
             raise NoValidPathError(
@@ -200,10 +219,11 @@ class _Search:
     graph, which only accumulates edge states)."""
 
     def __init__(self, graph: VisibilityGraph, start: np.ndarray, goal: np.ndarray,
-                 checkpoint: Checkpoint):
+                 checkpoint: Checkpoint, barriers: np.ndarray):
         self.graph = graph
         self.checkpoint = checkpoint
         self.start, self.goal = start, goal
+        self.barriers = barriers
         world, verts = graph.world, graph.vertices
         regions = set(world.region_of(np.array([start, goal])).tolist())
         near = np.flatnonzero(np.isin(graph.region, list(regions)))
@@ -212,6 +232,11 @@ class _Search:
                                        graph.prevs[near], graph.nexts[near])]
         to_goal = near[tangent(verts[near], np.broadcast_to(goal, (len(near), 2)),
                                graph.prevs[near], graph.nexts[near])]
+        if len(barriers):
+            self.from_start = self.from_start[~crosses(
+                np.broadcast_to(start, (len(self.from_start), 2)), verts[self.from_start], barriers)]
+            to_goal = to_goal[~crosses(verts[to_goal], np.broadcast_to(goal, (len(to_goal), 2)),
+                                       barriers)]
         # Which vertices see the goal: decided lazily too, per query.
         self.goal_state = np.zeros(len(verts), np.int8)          # 0: not a candidate
         self.goal_state[to_goal] = 2                             # 2: candidate, unchecked
@@ -309,6 +334,9 @@ class _Search:
         neighbours = graph.neighbour[lo:hi]
         state = graph.status[edges]
         keep = (state != _BLOCKED) & ~closed[neighbours]
+        if len(self.barriers):
+            keep &= ~crosses(np.broadcast_to(graph.vertices[u], (len(edges), 2)),
+                             graph.vertices[neighbours], self.barriers)
         edges, neighbours, state = edges[keep], neighbours[keep], state[keep]
         g_new = g + graph.length[edges]
         keep = g_new < best[neighbours]
