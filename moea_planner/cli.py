@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from dataclasses import dataclass
 import json
 import math
 import os
@@ -45,6 +46,7 @@ from .core import (
     Progress,
     plan,
 )
+from .core.selection import extremes, parse_preference, representative
 from .maps import load_map
 
 PROG = "moea_plan"
@@ -58,15 +60,33 @@ _FLAG_OF_FIELD = {
     "population_size": "--population",
     "generations": "--generations",
     "max_planning_time": "--max-time",
+    "safety": "--safety",
+    "endpoint_zone": "--endpoint-zone",
 }
+
+#: The CLI's (and the node's) default safety measure: robots start and stop near walls, so
+#: the paper's measure ties at the endpoints' clearance on real maps (README, "Safety").
+DEFAULT_SAFETY = "corridor"
+
+#: Paths the table shows besides the selected one and the alternatives (without --all).
+TABLE_ROWS = 12
 
 _EPILOG = """\
 output:
   stdout gets the Pareto set as a table sorted by length (index, length, safety, smoothness,
-  number of points; '*' marks the best compromise, paper section 5) and then one summary line
-  (set size, generations, stop reason, elapsed time, seed). With --quiet only the summary line
-  is printed and no progress is shown; warnings and errors still go to stderr. The --json file
-  lists the paths in the same order, so its "best" index matches the table.
+  number of points, route; '*' marks the path --select picks, '+' each route's alternative)
+  and then one summary line (set size, routes, the selected index, generations, stop reason,
+  elapsed time, seed). Without --all the table shows the selected path, the alternatives and
+  about a dozen representative paths (the extremes, then those adding most hypervolume);
+  --all shows every path. With --quiet only the summary line is printed and no progress is
+  shown; warnings and errors still go to stderr. The --json file lists every path in the
+  same order, so its indices ("best", "selected", "alternatives") match the table.
+
+preferences (--select):
+  knee (the best compromise of paper section 5), shortest, safest, smoothest,
+  weights:a,b,c (normalised weighted sum), min-clearance:X (the shortest path with clearance
+  >= X; the safest if none), max-length:X (the safest path no longer than X; the shortest if
+  none).
 
 progress:
   a run that lasts more than about a second reports its progress on stderr (one updating line
@@ -154,7 +174,24 @@ def build_parser() -> argparse.ArgumentParser:
                    help="inflate obstacles by R map units (default: the map's, else 0)")
     p.add_argument("--max-time", type=_non_negative_float, metavar="S",
                    help="wall-time budget in seconds, 0 = unlimited (default 0), checked "
-                        "between generations; the paths found so far are reported")
+                        "between and inside generations and during the seeding; the paths "
+                        "found so far are reported")
+    p.add_argument("--safety", choices=("path", "corridor"), default=DEFAULT_SAFETY,
+                   help="how safety measures clearance: 'path' = the paper's minimum over the "
+                        "whole path, 'corridor' = the minimum over the points farther than "
+                        f"--endpoint-zone from start and goal (default {DEFAULT_SAFETY})")
+    p.add_argument("--endpoint-zone", type=_non_negative_float, metavar="Z",
+                   help=f"radius around start and goal that corridor safety leaves out, map "
+                        f"units (default {defaults.endpoint_zone:g}; at most a quarter of the "
+                        "start-goal distance is used)")
+    p.add_argument("--select", default="knee", metavar="PREF",
+                   help="which path to pick: knee (default), shortest, safest, smoothest, "
+                        "weights:a,b,c, min-clearance:X, max-length:X (see below)")
+    p.add_argument("--alternatives", type=_integer, default=3, metavar="K",
+                   help="list up to K routes' best compromises as alternatives (default 3, "
+                        "0 = none)")
+    p.add_argument("--all", action="store_true",
+                   help="print every path of the set, not only a representative dozen")
     p.add_argument("--json", type=Path, metavar="OUT.json",
                    help="write the result as JSON (parent directories are created)")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
@@ -251,38 +288,79 @@ def sorted_result(result: PlanResult) -> PlanResult:
     if len(objectives) == 0:
         return result
     order = np.lexsort((objectives[:, 2], objectives[:, 1], objectives[:, 0]))
+    routes = result.routes[order] if len(result.routes) == len(order) else result.routes
     return dataclasses.replace(
         result,
         paths=[result.paths[k] for k in order],
         objectives=objectives[order],
         best_index=int(np.flatnonzero(order == result.best_index)[0]),
+        routes=routes,
     )
 
 
-def format_table(result: PlanResult) -> str:
-    """The Pareto set as a text table, one row per path in the result's order."""
-    lines = [f"  {'#':>4} {'length':>14} {'safety':>14} {'smoothness':>11} {'points':>7}"]
-    for k, (path, obj) in enumerate(zip(result.paths, result.objectives)):
+@dataclass(frozen=True)
+class Choice:
+    """What was picked from a result: the selected path, the route alternatives and the rows
+    the table shows (indices into the result's paths)."""
+
+    preference: str
+    selected: int
+    alternatives: list[int]
+    shown: list[int]
+
+
+def choose(result: PlanResult, preference, alternatives: int, show_all: bool) -> Choice:
+    """The selected path (``preference`` parsed), up to ``alternatives`` route alternatives,
+    and the rows to show: all, or the selected one, the alternatives and a representative
+    dozen (:func:`~moea_planner.core.selection.representative`)."""
+    if len(result) == 0:
+        return Choice(preference.text, -1, [], [])
+    selected = preference.select(result.objectives)
+    others = [k for k in result.alternatives(alternatives)]
+    if show_all:
+        shown = list(range(len(result)))
+    else:
+        first = [selected, *others, *extremes(result.objectives)]
+        shown = representative(result.objectives, len(set(first)) + TABLE_ROWS, first)
+    return Choice(preference.text, selected, others, shown)
+
+
+def format_table(result: PlanResult, choice: Choice) -> str:
+    """The shown rows of the Pareto set as a text table, in the result's order."""
+    lines = [f"  {'#':>4} {'length':>14} {'safety':>14} {'smoothness':>11} {'points':>7} "
+             f"{'route':>6}"]
+    for k in choice.shown:
+        path, obj = result.paths[k], result.objectives[k]
         obj = np.asarray(obj, dtype=float) + 0.0  # + 0.0 turns -0.0 (zero clearance) into 0.0
-        mark = "*" if k == result.best_index else " "
+        mark = "*" if k == choice.selected else "+" if k in choice.alternatives else " "
+        route = int(result.routes[k]) if len(result.routes) == len(result) else 0
         lines.append(f"{mark} {k:>4} {obj[0]:>14.4f} {obj[1]:>14.4f} {obj[2]:>11.3f} "
-                     f"{len(path):>7}")
+                     f"{len(path):>7} {route:>6}")
+    hidden = len(result) - len(choice.shown)
     lines.append("  (length and safety = -clearance in map units, smoothness = mean turn in "
-                 "degrees; * = best compromise)")
+                 f"degrees; * = selected ({choice.preference or 'knee'}), + = alternative route"
+                 + (f"; {hidden} more paths: --all" if hidden else "") + ")")
     return "\n".join(lines)
 
 
-def format_summary(result: PlanResult, seed: int) -> str:
-    """One line: set size, best index, generations, stop reason, elapsed time, seed."""
+def format_summary(result: PlanResult, seed: int, choice: Choice | None = None) -> str:
+    """One line: set size, routes, the selected index, generations, stop reason, elapsed
+    time, seed."""
     n = len(result.paths)
-    return (f"{n} Pareto path{'s' if n != 1 else ''}, best #{result.best_index} | "
-            f"{result.generations} generations, stop: {result.stop_reason} | "
+    routes = len(set(result.routes.tolist())) if len(result.routes) == n else min(n, 1)
+    selected = result.best_index if choice is None else choice.selected
+    picked = f"selected #{selected}" if n else "no path found yet"
+    return (f"{n} Pareto path{'s' if n != 1 else ''}, {routes} route{'s' if routes != 1 else ''}, "
+            f"{picked} | {result.generations} generations, stop: {result.stop_reason} | "
             f"{result.elapsed_s:.3f} s | seed {seed}")
 
 
 def result_document(result: PlanResult, *, map_path: str, map_name: str, seed: int,
-                    config: PlannerConfig, robot_radius: float) -> dict:
+                    config: PlannerConfig, robot_radius: float,
+                    choice: Choice | None = None) -> dict:
     """The JSON document of one run (plain Python types, finite floats only)."""
+    routes = (result.routes if len(result.routes) == len(result.paths)
+              else np.zeros(len(result.paths), np.int64))
     return {
         "map": map_path,
         "map_name": map_name,
@@ -295,13 +373,17 @@ def result_document(result: PlanResult, *, map_path: str, map_name: str, seed: i
         "evaluations": int(result.evaluations),
         "stop_reason": result.stop_reason,
         "best": int(result.best_index),
+        "preference": choice.preference if choice else "knee",
+        "selected": int(choice.selected if choice else result.best_index),
+        "alternatives": [int(k) for k in (choice.alternatives if choice else [])],
         "objective_names": list(OBJECTIVE_NAMES),
         "robot_radius": float(robot_radius),
         "config": dataclasses.asdict(config),
         "paths": [
             {"points": np.asarray(path, dtype=float).tolist(),
-             "length": float(obj[0]), "safety": float(obj[1]), "smoothness": float(obj[2])}
-            for path, obj in zip(result.paths, result.objectives)
+             "length": float(obj[0]), "safety": float(obj[1]), "smoothness": float(obj[2]),
+             "route": int(route)}
+            for path, obj, route in zip(result.paths, result.objectives, routes)
         ],
     }
 
@@ -386,7 +468,9 @@ def _endpoint(given, from_map, which: str, map_arg: str) -> np.ndarray:
 
 
 def _config(args: argparse.Namespace) -> PlannerConfig:
-    changes = {}
+    changes = {"safety": args.safety}
+    if args.endpoint_zone is not None:
+        changes["endpoint_zone"] = args.endpoint_zone
     if args.population is not None:
         changes["population_size"] = args.population
     if args.generations is not None:
@@ -403,6 +487,12 @@ def _config(args: argparse.Namespace) -> PlannerConfig:
 def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """Execute a parsed command line; raises CliError / the core's errors for bad input."""
     config = _config(args)
+    try:
+        preference = parse_preference(args.select, field="--select")
+    except ConfigError as exc:
+        raise CliError(f"argument --select: {exc.value!r}: {exc.reason}") from None
+    if args.alternatives < 0:
+        raise CliError(f"argument --alternatives: must be an integer >= 0, got {args.alternatives}")
     map_path = Path(args.map)
     _check_plot_format(args.plot)
     if args.json is not None and args.plot is not None and args.json.resolve() == args.plot.resolve():
@@ -431,24 +521,33 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         if printer is not None:
             printer.finish()
     result = sorted_result(result)
+    choice = choose(result, preference, args.alternatives, args.all)
 
-    if not args.quiet:
-        print(format_table(result), file=out)
-    print(format_summary(result, seed), file=out)
+    if not args.quiet and len(result):
+        print(format_table(result, choice), file=out)
+    print(format_summary(result, seed, choice), file=out)
     out.flush()
 
     if args.json is not None:
         doc = result_document(result, map_path=str(args.map), map_name=spec.name, seed=seed,
-                              config=config, robot_radius=spec.world.robot_radius)
+                              config=config, robot_radius=spec.world.robot_radius,
+                              choice=choice)
         text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
         _write_output(args.json, "--json", lambda p: p.write_text(text, encoding="utf-8"))
-    if args.plot is not None:
+    if args.plot is not None and len(result) == 0:
+        print(f"{PROG}: warning: no path found yet, --plot {str(args.plot)!r} not written",
+              file=err)
+    elif args.plot is not None:
         from .plotting import save_result_figure  # matplotlib only when a figure is asked for
 
         fmt = args.plot.suffix[1:].lower() or "png"
         title = f"{spec.name}: seed {seed}"
+        shown = dataclasses.replace(result, best_index=choice.selected)
+        label = ("best compromise" if preference.kind == "knee"
+                 else f"selected ({preference.text.strip()})")
         _write_output(args.plot, "--plot", lambda p: save_result_figure(
-            p, spec.world, result, title, color_by=args.color_by, front=args.front, format=fmt))
+            p, spec.world, shown, title, color_by=args.color_by, front=args.front, format=fmt,
+            best_label=label))
     return EXIT_INTERRUPTED if interrupt.requested else EXIT_OK
 
 

@@ -121,7 +121,8 @@ def plot_map(ax: Axes, world: World, *, start: Sequence[float] | None = None,
 # --------------------------------------------------------------------------- paths
 def plot_paths(ax: Axes, paths: Sequence[np.ndarray], values: Sequence[float] | None = None,
                best: int | None = None, *, cmap: str = "viridis",
-               colorbar_label: str | None = None, linewidth: float = 1.2) -> LineCollection:
+               colorbar_label: str | None = None, linewidth: float = 1.2,
+               best_label: str = "best compromise") -> LineCollection:
     """Draw every path as a polyline, coloured by ``values``, the ``best`` one on top, thicker.
 
     Args:
@@ -129,7 +130,7 @@ def plot_paths(ax: Axes, paths: Sequence[np.ndarray], values: Sequence[float] | 
         values: (M,) the value each path is coloured by (e.g. one objective column); None draws
             all paths in one colour.
         best: index of the path to highlight (drawn 3× thicker in crimson with a black
-            outline, labelled "best compromise"), or None.
+            outline, labelled ``best_label``), or None.
         cmap: matplotlib colormap name for ``values``.
         colorbar_label: when given (and ``values`` too), add a colour bar with this label.
         linewidth: width of the ordinary paths, points.
@@ -154,7 +155,7 @@ def plot_paths(ax: Axes, paths: Sequence[np.ndarray], values: Sequence[float] | 
             raise ValueError(f"best index {best} out of range for {len(paths)} paths")
         p = paths[best]
         ax.plot(p[:, 0], p[:, 1], color=BEST_COLOR, linewidth=3 * linewidth + 0.5, zorder=3,
-                marker="o" if len(p) < 2 else None, label="best compromise",
+                marker="o" if len(p) < 2 else None, label=best_label,
                 path_effects=[patheffects.Stroke(linewidth=3 * linewidth + 2.5, foreground="black"),
                               patheffects.Normal()])
     if colorbar_label is not None and values is not None and ax.figure is not None:
@@ -241,8 +242,10 @@ def _label_front_axes(ax: Axes, is_3d: bool) -> None:
 
 # --------------------------------------------------------------------------- figure
 def result_figure(world: World, result: PlanResult, title: str | None = None, *,
-                  color_by: str = "length", front: str = "3d") -> Figure:
-    """The two-panel figure of one run (see :func:`save_result_figure`), not yet saved."""
+                  color_by: str = "length", front: str = "3d",
+                  best_label: str = "best compromise") -> Figure:
+    """The two-panel figure of one run (see :func:`save_result_figure`), not yet saved;
+    ``result.best_index`` is the path highlighted, called ``best_label``."""
     if color_by not in OBJECTIVE_NAMES:
         raise ValueError(f"color_by must be one of {OBJECTIVE_NAMES}, got {color_by!r}")
     if front not in ("2d", "3d"):
@@ -256,12 +259,13 @@ def result_figure(world: World, result: PlanResult, title: str | None = None, *,
 
     plot_map(ax_map, world, start=result.start, goal=result.goal)
     plot_paths(ax_map, result.paths, objectives[:, OBJECTIVE_NAMES.index(color_by)], best,
-               colorbar_label=OBJECTIVE_LABELS[color_by])
+               colorbar_label=OBJECTIVE_LABELS[color_by], best_label=best_label)
     ax_map.legend(loc="best", fontsize="small", framealpha=0.85)
     summary = f"{len(result.paths)} Pareto paths, coloured by {color_by}"
     if best is not None:
         b = objectives[best]
-        summary += f"\nbest #{best}: length {b[0]:.6g}, safety {b[1]:.6g}, smoothness {b[2]:.3g}°"
+        summary += (f"\n{best_label} #{best}: length {b[0]:.6g}, safety {b[1]:.6g}, "
+                    f"smoothness {b[2]:.3g}°")
     ax_map.set_title(summary, fontsize="medium")
 
     plot_front(ax_front, objectives, best, color="tab:blue" if front == "3d" else None,
@@ -276,7 +280,8 @@ def result_figure(world: World, result: PlanResult, title: str | None = None, *,
 
 def save_result_figure(path: str | os.PathLike, world: World, result: PlanResult,
                        title: str | None = None, *, color_by: str = "length",
-                       front: str = "3d", dpi: int = 110, format: str | None = None) -> Path:
+                       front: str = "3d", dpi: int = 110, format: str | None = None,
+                       best_label: str = "best compromise") -> Path:
     """Write the figure of one run: left the map with every Pareto path, right the front.
 
     Left panel: :func:`plot_map` with start/goal, :func:`plot_paths` coloured by the objective
@@ -289,7 +294,8 @@ def save_result_figure(path: str | os.PathLike, world: World, result: PlanResult
     none; parent directories are created. Returns the path written.
     """
     path = Path(path)
-    fig = result_figure(world, result, title, color_by=color_by, front=front)
+    fig = result_figure(world, result, title, color_by=color_by, front=front,
+                        best_label=best_label)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi, format=format or path.suffix[1:].lower() or "png")
     return path

@@ -17,6 +17,7 @@ from PIL import Image
 import moea_planner
 from moea_planner import cli
 from moea_planner.core import OBJECTIVE_NAMES, PlannerConfig, Progress, evaluate_path
+from moea_planner.core.corridor import CorridorMeasure
 from moea_planner.maps import load_map
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -49,19 +50,20 @@ def run(*argv):
 
 
 def table_rows(stdout):
-    """(marked, index, length, safety, smoothness, points) of each table row."""
+    """(selected, index, length, safety, smoothness, points, route, alternative) of each
+    table row."""
     rows = []
     for line in stdout.splitlines():
-        fields = line.replace("*", " ").split()
-        if len(fields) == 5 and fields[0].isdigit():
+        fields = line[1:].split()
+        if len(fields) == 6 and fields[0].isdigit():
             rows.append((line.startswith("*"), int(fields[0]), *map(float, fields[1:4]),
-                         int(fields[4])))
+                         int(fields[4]), int(fields[5]), line.startswith("+")))
     return rows
 
 
 # --------------------------------------------------------------------------- success
 def test_quick_run_prints_the_table_and_summary_and_nothing_on_stderr(map_file):
-    code, out, err = run(map_file, "--seed", 7, *FAST)
+    code, out, err = run(map_file, "--seed", 7, *FAST, "--all")
     assert code == 0
     assert err == ""
     rows = table_rows(out)
@@ -74,7 +76,7 @@ def test_quick_run_prints_the_table_and_summary_and_nothing_on_stderr(map_file):
     summary = out.splitlines()[-1]
     best = next(r[1] for r in rows if r[0])
     assert summary.startswith(f"{len(rows)} Pareto path")
-    assert f"best #{best}" in summary
+    assert f"selected #{best}" in summary
     assert "3 generations, stop: generations" in summary
     assert summary.endswith("| seed 7")
 
@@ -113,15 +115,20 @@ def test_json_schema_and_recomputed_objectives(map_file, tmp_path):
         assert points.ndim == 2 and points.shape[1] == 2 and len(points) >= 2
         assert points[0].tolist() == doc["start"] and points[-1].tolist() == doc["goal"]
         assert world.path_free(points)
-        recomputed = evaluate_path(world, points)
+        measure = (CorridorMeasure(doc["start"], doc["goal"], doc["config"]["endpoint_zone"])
+                   if doc["config"]["safety"] == "corridor" else None)
+        recomputed = evaluate_path(world, points, measure)
         reported = [entry[name] for name in OBJECTIVE_NAMES]
         assert reported == pytest.approx(recomputed, rel=1e-6, abs=1e-9)
         lengths.append(entry["length"])
     # same order as the printed table
     assert lengths == sorted(lengths)
     rows = table_rows(out)
-    assert [r[2] for r in rows] == pytest.approx(lengths, abs=1e-4)
-    assert next(r[1] for r in rows if r[0]) == doc["best"]
+    assert [r[2] for r in rows] == pytest.approx([lengths[r[1]] for r in rows], abs=1e-4)
+    assert next(r[1] for r in rows if r[0]) == doc["best"] == doc["selected"]
+    assert doc["preference"] == "knee"
+    assert [entry["route"] for entry in doc["paths"]][0] == 0
+    assert all(0 <= k < len(doc["paths"]) for k in doc["alternatives"])
 
 
 def test_same_seed_gives_the_same_paths(map_file, tmp_path):
@@ -513,3 +520,68 @@ def test_long_run_reports_progress_on_stderr(map_file):
     assert all(line.startswith("moea_plan: generation ") and "/1000000, " in line
                for line in lines)
     assert all(float(line.rsplit(", ", 1)[1].removesuffix(" s")) >= 1.0 for line in lines)
+
+
+# --------------------------------------------------------------------------- choosing (issue 19)
+def test_select_alternatives_and_representative_table(map_file, tmp_path):
+    out_json = tmp_path / "r.json"
+    code, out, err = run(map_file, "--seed", 2, "--population", 20, "--generations", 10,
+                         "--select", "min-clearance:5", "--alternatives", "2", "--json", out_json)
+    assert code == 0 and err == ""
+    doc = json.loads(out_json.read_text())
+    objectives = np.array([[p[k] for k in OBJECTIVE_NAMES] for p in doc["paths"]])
+    ok = np.flatnonzero(-objectives[:, 1] >= 5)
+    expected = ok[np.argmin(objectives[ok, 0])] if len(ok) else int(np.argmin(objectives[:, 1]))
+    assert doc["selected"] == expected and doc["preference"] == "min-clearance:5"
+    rows = table_rows(out)
+    assert next(r[1] for r in rows if r[0]) == doc["selected"]
+    assert {r[1] for r in rows if r[7]} <= set(doc["alternatives"]) and len(doc["alternatives"]) <= 2
+    shown = {r[1] for r in rows}
+    assert len(shown) <= min(len(doc["paths"]), 1 + 2 + 3 + cli.TABLE_ROWS)
+    assert {int(np.argmin(objectives[:, k])) for k in range(3)} <= shown    # the extremes
+    if len(doc["paths"]) > len(shown):
+        assert "--all" in out
+    code, out, _ = run(map_file, "--seed", 2, "--population", 20, "--generations", 10, "--all")
+    assert len(table_rows(out)) == len(doc["paths"])
+
+
+@pytest.mark.parametrize("argv, pattern", [
+    (["--select", "fastest"], r"argument --select: 'fastest': unknown preference; use one of knee"),
+    (["--select", "weights:1,2"], r"argument --select: 'weights:1,2': weights must be three"),
+    (["--alternatives", "-1"], r"argument --alternatives: must be an integer >= 0, got -1"),
+    (["--safety", "tube"], r"argument --safety: invalid choice: 'tube'"),
+    (["--endpoint-zone", "-2"], r"argument --endpoint-zone: must be >= 0, got '-2'"),
+])
+def test_bad_choosing_flags_exit_2_with_one_line(map_file, argv, pattern):
+    code, out, err = run(map_file, *FAST, *argv)
+    assert code == 2 and out == ""
+    assert_one_error_line(err, pattern)
+
+
+def test_path_and_corridor_safety_flags(map_file, tmp_path):
+    for safety, zone in (("path", None), ("corridor", "20")):
+        argv = ["--seed", 4, *FAST, "--safety", safety, "--json", tmp_path / f"{safety}.json"]
+        if zone:
+            argv += ["--endpoint-zone", zone]
+        assert run(map_file, *argv)[0] == 0
+        doc = json.loads((tmp_path / f"{safety}.json").read_text())
+        assert doc["config"]["safety"] == safety
+        world = load_map(map_file).world
+        measure = CorridorMeasure(doc["start"], doc["goal"], 20.0) if zone else None
+        for entry in doc["paths"]:
+            assert entry["safety"] == pytest.approx(
+                evaluate_path(world, np.array(entry["points"]), measure)[1], abs=1e-9)
+
+
+
+def test_a_run_stopped_before_the_first_path_reports_an_empty_set(map_file, tmp_path, monkeypatch):
+    real_plan = cli.plan
+    monkeypatch.setattr(cli, "plan", lambda *a, should_cancel, **k: real_plan(
+        *a, should_cancel=lambda: True, **k))
+    code, out, err = run(map_file, "--seed", 1, *FAST, "--json", tmp_path / "r.json",
+                         "--plot", tmp_path / "r.png")
+    assert code == 0
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["paths"] == [] and doc["selected"] == -1 and doc["stop_reason"] == "cancelled"
+    assert out.startswith("0 Pareto paths, 0 routes, no path found yet")
+    assert "--plot" in err and "not written" in err and not (tmp_path / "r.png").exists()
