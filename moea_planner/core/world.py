@@ -42,12 +42,20 @@ from .errors import (
     format_point,
 )
 
-#: Segments per quarter circle used for the robot-radius Minkowski sum. The buffer distance is
-#: scaled by 1 / cos(π / (4 · quad_segs)) so that the polygonal arcs circumscribe the true
-#: circle: the inflated obstacles contain the exact Minkowski sum (never optimistic) and exceed
-#: it by at most 2 % of the radius, with few extra vertices.
+#: Segments per quarter circle used for the robot-radius Minkowski sum. GEOS fills the turn θ
+#: at a corner with round(θ / (π / 8)) chords (none below π / 16), so one chord can span up to
+#: 1.5 quanta (33.75°) where θ falls between quanta; the buffer distance of each polygon is
+#: scaled by 1 / cos(s / 2), s the widest chord its corners get (:func:`_inflation_scale`), so
+#: that the polygonal arcs circumscribe the true circle: the inflated obstacles contain the
+#: exact Minkowski sum (never optimistic) and exceed it by at most 2 % of the radius at the
+#: right-angled corners of occupancy grids, at most 4.5 % anywhere.
 _BUFFER_QUAD_SEGS = 4
 _BUFFER_SCALE = 1.0 / math.cos(math.pi / (4 * _BUFFER_QUAD_SEGS))
+
+#: A map whose extent is below this fraction of its largest coordinate's magnitude is below
+#: float64's resolution for planning (a 1e-6 wide map 1e5 from the origin spans ~70 000 ulps;
+#: GEOS's overlay then snaps corners and predicates disagree): rejected with a message.
+_MIN_RELATIVE_EXTENT = 1e-9
 
 
 #: Depth (fraction of the map extent) below which a point of an obstacle counts as its core
@@ -118,11 +126,20 @@ class World:
                 f"exceeds half the border's smaller side, {half_side:g}; bounds {self.bounds})")
         self.original_border = border
         self.original_obstacles = obstacles
+        magnitude = float(np.abs(np.asarray(self.bounds)).max())
+        if float(self.extent.max()) < _MIN_RELATIVE_EXTENT * magnitude:
+            raise InvalidMapError(
+                f"the map is {float(self.extent.max()):.3g} map units wide but lies "
+                f"{magnitude:.3g} from the origin: below float64's resolution for planning "
+                f"(its extent must be at least {_MIN_RELATIVE_EXTENT:g} of its coordinates); "
+                "shift its coordinates towards the origin")
         if robot_radius > 0:
-            inflation = robot_radius * _BUFFER_SCALE
-            border = border.buffer(-inflation, quad_segs=_BUFFER_QUAD_SEGS)
-            obstacles = [o.buffer(inflation, quad_segs=_BUFFER_QUAD_SEGS)
-                         for o in self.original_obstacles]
+            border = border.buffer(-robot_radius * _inflation_scale(border),
+                                   quad_segs=_BUFFER_QUAD_SEGS)
+            geoms = np.array(self.original_obstacles, dtype=object)
+            scales = np.array([_inflation_scale(o) for o in self.original_obstacles])
+            obstacles = list(shapely.buffer(geoms, robot_radius * scales,
+                                            quad_segs=_BUFFER_QUAD_SEGS)) if len(geoms) else []
             if simplify > 0:
                 obstacles = simplified_outward(obstacles, simplify)
                 border = simplified_outward([border], simplify, inward=True)[0]
@@ -250,7 +267,9 @@ class World:
                 # visibility graph dominates anyway, and an empty core leaves covers to decide.
                 self._core = Polygon()
             else:
-                hair = _CORE_HAIR * float(self.extent.max())
+                # At least a few ulps of the coordinates, or eroding by it changes nothing.
+                hair = max(_CORE_HAIR * float(self.extent.max()),
+                           64 * float(np.spacing(np.abs(np.asarray(self.bounds)).max())))
                 outside = box(*self.bounds).buffer(10 * hair, join_style="mitre").difference(self.free)
                 self._core = outside.buffer(-hair, quad_segs=2)
             shapely.prepare(self._core)
@@ -443,6 +462,25 @@ def _radius(value) -> float:
     if not math.isfinite(radius) or radius < 0:
         raise InvalidMapError(f"robot_radius must be a finite number >= 0, got {value!r}")
     return radius
+
+
+def _inflation_scale(polygon: BaseGeometry) -> float:
+    """Buffer distance over robot radius that makes GEOS's round joins at this polygon's
+    corners circumscribe the true circle: 1 / cos(s / 2) with s the widest chord any corner
+    gets (turn θ filled with round(θ / q) chords, q = π / (2 · quad_segs), a single chord of
+    θ when that rounds to 0)."""
+    quantum = math.pi / (2 * _BUFFER_QUAD_SEGS)
+    widest = quantum
+    for ring in shapely.get_rings(polygon):
+        c = shapely.get_coordinates(ring)[:-1]
+        if len(c) < 3:
+            continue
+        u, v = c - np.roll(c, 1, axis=0), np.roll(c, -1, axis=0) - c
+        turn = np.abs(np.arctan2(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0],
+                                 u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]))
+        chords = np.maximum(np.rint(turn / quantum), 1.0)
+        widest = max(widest, float((turn / chords).max()))
+    return 1.0 / math.cos(0.5 * widest)
 
 
 def _check_coordinates(geometries: Sequence[BaseGeometry], what: str) -> None:
