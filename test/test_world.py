@@ -199,7 +199,17 @@ def test_coordinates_beyond_the_limit_are_rejected(build, match):
         build()
 
 
-@pytest.mark.parametrize("extent, origin", [(1e-6, 1e6), (1e-6, -1e6), (1e6, 1e6), (1e6, -1e6), (1.0, 0.0)])
+@pytest.mark.parametrize("extent, origin", [(1e-6, 1e6), (1e-6, -1e6)])
+def test_maps_below_float_resolution_for_their_distance_from_the_origin_are_rejected(extent, origin):
+    """A 1e-6 wide map 1e6 from the origin spans ~8 000 ulps of its coordinates: GEOS's overlay
+    and predicates disagree there (the fuzz test found corners snapped into the free space),
+    so it is refused with a message instead of planned wrongly; 1e-3 wide there is fine."""
+    with pytest.raises(InvalidMapError, match=r"below float64's resolution.*shift its coordinates"):
+        World.from_coordinates([], bounds=[origin, origin, origin + extent, origin + 0.5 * extent])
+    World.from_coordinates([], bounds=[origin, origin, origin + 1e-3, origin + 0.5e-3])
+
+
+@pytest.mark.parametrize("extent, origin", [(1e-6, 0.0), (1e-3, 1e6), (1e6, 1e6), (1e6, -1e6), (1.0, 0.0)])
 def test_worlds_within_the_coordinate_limit_still_build_and_find_paths(extent, origin):
     limit = world_module.COORDINATE_LIMIT
     assert limit == 1e12
