@@ -100,3 +100,18 @@ def test_route_seeds_find_the_other_classes_by_blocking_corridors():
     # No obstacle between: blocking the straight line leaves no way round (border to border).
     open_world = World.from_coordinates([], bounds=[0, 0, 20, 10])
     assert route_seeds(open_world, START, GOAL, np.array([START, GOAL]), 2) == []
+
+
+def test_crossing_counts_equal_winding_angles_on_random_loops():
+    """The crossing count (the code) against the turning angle swept (the definition)."""
+    from moea_planner.core.routes import _winding_numbers
+
+    rng = np.random.default_rng(5)
+    loops = rng.uniform(0, 10, (40, 9, 2))
+    loops[:, -1] = loops[:, 0]                       # closed
+    centres = rng.uniform(0, 10, (25, 2))
+    a, b = loops[:, :-1], loops[:, 1:]
+    da, db = a[..., None, :] - centres, b[..., None, :] - centres     # (B, E, H, 2)
+    angle = np.arctan2(da[..., 0] * db[..., 1] - da[..., 1] * db[..., 0],
+                       (da * db).sum(axis=-1)).sum(axis=1)
+    assert np.array_equal(_winding_numbers(a, b, centres), np.rint(angle / (2 * np.pi)))
