@@ -65,13 +65,16 @@ def test_shortest_path_matches_brute_force_visibility_graph(seed):
     assert evaluate_path(world, path)[0] == pytest.approx(expected, rel=1e-9)
 
 
-@pytest.mark.parametrize("batch", [1, visibility._CHECK_BATCH])
+@pytest.mark.parametrize("batch, listed_up_front", [(1, True), (visibility._CHECK_BATCH, True),
+                                                    (visibility._CHECK_BATCH, False)])
 @pytest.mark.parametrize("seed", range(8))
-def test_lazy_a_star_equals_the_complete_visibility_graph(seed, batch, monkeypatch):
+def test_lazy_a_star_equals_the_complete_visibility_graph(seed, batch, listed_up_front, monkeypatch):
     """Lazy A* (edges checked when popped, in batches) finds the same path as A* over the
     completely checked graph, on random maps and on their eroded free space, and agrees when
     there is none."""
     monkeypatch.setattr(visibility, "_CHECK_BATCH", batch)
+    if not listed_up_front:          # candidates listed per vertex as A* expands it
+        monkeypatch.setattr(visibility, "_LIST_ALL_UP_TO", 0)
     rng = np.random.default_rng(200 + seed)
     world = random_world(rng, 10, size=10.0)
     start, goal = np.array([0.3, 0.3]), np.array([9.7, 9.7])

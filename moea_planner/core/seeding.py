@@ -87,7 +87,7 @@ def warm_seeding(world: World, checkpoint: Checkpoint = no_checkpoint) -> None:
     the candidate edges of its visibility graph and, when they are few enough to check in a
     fraction of a second (:data:`_CHECK_ALL_UP_TO`), their visibility."""
     graph = VisibilityGraph.of(world, checkpoint)
-    if len(graph) <= _CHECK_ALL_UP_TO:
+    if graph.listed_all and len(graph) <= _CHECK_ALL_UP_TO:
         graph.check_all(checkpoint)
 
 

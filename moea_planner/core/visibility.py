@@ -41,6 +41,11 @@ _CHECK_BATCH = 64
 #: temporaries stay in cache.
 _PAIRS_PER_BLOCK = 32_768
 
+#: Vertices up to which a graph lists every candidate pair when it is built (vectorised over
+#: all pairs: ~0.2 s for 2 300 vertices); beyond, each vertex's candidates are listed when A*
+#: first expands it, which costs O(V) per expanded vertex instead of O(V²) up front.
+_LIST_ALL_UP_TO = 4000
+
 #: Edge states.
 _UNKNOWN, _FREE, _BLOCKED = 0, 1, -1
 
@@ -144,29 +149,87 @@ class VisibilityGraph:
     Attributes:
         vertices, prevs, nexts: (V, 2) reflex vertices and their boundary neighbours.
         region: (V,) int, each vertex's connected region.
-        edge_i, edge_j: (E,) int, the candidate edges (i < j).
+        edge_i, edge_j: (E,) int, the candidate edges listed so far (i < j when all are
+            listed up front; else u → v in the order listed).
         status: (E,) int8, 0 not checked yet, 1 free, −1 blocked.
-        indptr, neighbour, edge_of: CSR adjacency: the candidates of vertex v are
-            ``neighbour[indptr[v]:indptr[v + 1]]``, edge ids ``edge_of[...]``.
+        listed_all: whether every candidate was listed when the graph was built (at most
+            :data:`_LIST_ALL_UP_TO` vertices; ``list_all`` overrides); else a vertex's
+            candidates are listed when it is first expanded (:meth:`candidates`).
     """
 
-    def __init__(self, world: World, checkpoint: Checkpoint = no_checkpoint):
+    def __init__(self, world: World, checkpoint: Checkpoint = no_checkpoint,
+                 list_all: bool | None = None):
         self.world = world
         self.vertices, self.prevs, self.nexts, self.region = reflex_vertices(world)
-        blocks = list(tangent_pairs(self.vertices, self.prevs, self.nexts, self.region,
-                                    checkpoint))
-        empty = np.empty(0, np.int64)
-        self.edge_i = np.concatenate([i for i, _ in blocks]) if blocks else empty
-        self.edge_j = np.concatenate([j for _, j in blocks]) if blocks else empty
-        self.status = np.zeros(len(self.edge_i), np.int8)
-        d = self.vertices[self.edge_j] - self.vertices[self.edge_i]
-        self.length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
-        # Both directions of every edge, grouped by their first vertex.
-        source = np.concatenate([self.edge_i, self.edge_j])
-        order = np.argsort(source, kind="stable")
-        self.neighbour = np.concatenate([self.edge_j, self.edge_i])[order]
-        self.edge_of = np.concatenate([np.arange(len(self.edge_i))] * 2)[order]
-        self.indptr = np.searchsorted(source[order], np.arange(len(self.vertices) + 1))
+        n = len(self.vertices)
+        #: Whether every candidate was listed up front (else per vertex, when A* expands it).
+        self.listed_all = n <= _LIST_ALL_UP_TO if list_all is None else list_all
+        if self.listed_all:
+            blocks = list(tangent_pairs(self.vertices, self.prevs, self.nexts, self.region,
+                                        checkpoint))
+            empty = np.empty(0, np.int64)
+            self.edge_i = np.concatenate([i for i, _ in blocks]) if blocks else empty
+            self.edge_j = np.concatenate([j for _, j in blocks]) if blocks else empty
+            self.status = np.zeros(len(self.edge_i), np.int8)
+            d = self.vertices[self.edge_j] - self.vertices[self.edge_i]
+            self.length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+            # Both directions of every edge, grouped by their first vertex.
+            source = np.concatenate([self.edge_i, self.edge_j])
+            order = np.argsort(source, kind="stable")
+            self.neighbour = np.concatenate([self.edge_j, self.edge_i])[order]
+            self.edge_of = np.concatenate([np.arange(len(self.edge_i))] * 2)[order]
+            self.indptr = np.searchsorted(source[order], np.arange(n + 1))
+        else:
+            self.edge_i = self.edge_j = np.empty(0, np.int64)
+            self.status = np.zeros(0, np.int8)
+            self.length = np.zeros(0)
+            self._count = 0
+            # Per region: its vertices and their coordinates and neighbour offsets, as
+            # separate contiguous arrays (listing a vertex's candidates scans its region).
+            offsets_p, offsets_n = self.prevs - self.vertices, self.nexts - self.vertices
+            self._members = {}
+            for r in np.unique(self.region).tolist():
+                m = np.flatnonzero(self.region == r)
+                self._members[r] = (m, tuple(np.ascontiguousarray(a) for a in (
+                    self.vertices[m, 0], self.vertices[m, 1], offsets_p[m, 0], offsets_p[m, 1],
+                    offsets_n[m, 0], offsets_n[m, 1])))
+            self._listed: list[tuple[np.ndarray, np.ndarray] | None] = [None] * n
+
+    def candidates(self, u: int) -> tuple[np.ndarray, np.ndarray]:
+        """The candidate edges of vertex u: (neighbour vertices (k,), edge ids (k,))."""
+        if self.listed_all:
+            lo, hi = self.indptr[u], self.indptr[u + 1]
+            return self.neighbour[lo:hi], self.edge_of[lo:hi]
+        if self._listed[u] is None:
+            self._listed[u] = self._list(u)
+        return self._listed[u]
+
+    def _list(self, u: int) -> tuple[np.ndarray, np.ndarray]:
+        """List u's candidates (tangent at both ends, same region) as new edges u → v. An
+        edge is only ever checked from the vertex A* expands first, so the reverse edge,
+        listed later with the other vertex, needs no link to it."""
+        members, (vx, vy, px, py, nx, ny) = self._members[int(self.region[u])]
+        k = int(np.searchsorted(members, u))
+        x, y = vx[k], vy[k]
+        dx, dy = vx - x, vy - y
+        ok = _tangent_xy(dx, dy, px[k], py[k], nx[k], ny[k])
+        ok[k] = False
+        ok[ok] = _tangent_xy(-dx[ok], -dy[ok], px[ok], py[ok], nx[ok], ny[ok])
+        v = members[ok]
+        first, count = self._count, len(v)
+        if first + count > len(self.status):               # grow by doubling
+            size = max(2 * len(self.status), first + count, 1024)
+            for name, dtype in (("edge_i", np.int64), ("edge_j", np.int64),
+                                ("status", np.int8), ("length", float)):
+                grown = np.zeros(size, dtype)
+                grown[:first] = getattr(self, name)[:first]
+                setattr(self, name, grown)
+        ids = np.arange(first, first + count)
+        d = self.vertices[v] - self.vertices[u]
+        self.edge_i[ids], self.edge_j[ids] = u, v
+        self.length[ids] = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+        self._count += count
+        return v, ids
 
     @classmethod
     def of(cls, world: World, checkpoint: Checkpoint = no_checkpoint) -> "VisibilityGraph":
@@ -174,7 +237,7 @@ class VisibilityGraph:
         return world.cached("visibility_graph", lambda: cls(world, checkpoint))
 
     def __len__(self) -> int:
-        return len(self.edge_i)
+        return len(self.edge_i) if self.listed_all else self._count
 
     def check(self, edges: np.ndarray, checkpoint: Checkpoint = no_checkpoint) -> None:
         """Decide the given candidate edges that are not decided yet (in place)."""
@@ -187,7 +250,8 @@ class VisibilityGraph:
             self.status[block] = np.where(free, _FREE, _BLOCKED)
 
     def check_all(self, checkpoint: Checkpoint = no_checkpoint) -> None:
-        """Decide every candidate edge (the complete visibility graph)."""
+        """Decide every candidate edge listed so far (with ``listed_all``: the complete
+        visibility graph)."""
         self.check(np.arange(len(self)), checkpoint)
 
     def shortest_path(self, start: np.ndarray, goal: np.ndarray,
@@ -329,9 +393,7 @@ class _Search:
     def _expand(self, u: int, g: float, best: np.ndarray, closed: np.ndarray, queue) -> None:
         graph = self.graph
         n = len(graph.vertices)
-        lo, hi = graph.indptr[u], graph.indptr[u + 1]
-        edges = graph.edge_of[lo:hi]
-        neighbours = graph.neighbour[lo:hi]
+        neighbours, edges = graph.candidates(u)
         state = graph.status[edges]
         keep = (state != _BLOCKED) & ~closed[neighbours]
         if len(self.barriers):
