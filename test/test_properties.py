@@ -84,7 +84,7 @@ def test_lazy_a_star_equals_the_complete_visibility_graph(seed, batch, listed_up
     worlds = [world] + [World(part) for part in getattr(eroded, "geoms", [eroded])
                         if part.intersects(shapely.Point(start)) and part.intersects(shapely.Point(goal))]
     for w in worlds:
-        complete = visibility.VisibilityGraph(w)
+        complete = visibility.VisibilityGraph(w, list_all=True)
         complete.check_all()
         try:
             full = complete.shortest_path(start, goal)
