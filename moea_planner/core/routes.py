@@ -64,7 +64,10 @@ def route_ids(signatures: np.ndarray) -> np.ndarray:
     """Number the distinct rows of ``signatures`` (M, H) in order of first appearance, (M,)."""
     if len(signatures) == 0 or signatures.shape[1] == 0:
         return np.zeros(len(signatures), np.int64)
-    _, first, inverse = np.unique(signatures, axis=0, return_index=True, return_inverse=True)
+    # Each row as one opaque value: a 1-D unique instead of np.unique's lexsort of rows.
+    rows = np.ascontiguousarray(signatures)
+    rows = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
     rank = np.empty(len(first), np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(len(first))
     return rank[inverse.reshape(-1)]
