@@ -299,8 +299,13 @@ def widest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
     """
     _, region = clearance_bottleneck(world, start, goal, checkpoint=checkpoint, measure=measure)
     if region is not None:
-        path = shortest_path(World(region), start, goal, checkpoint=checkpoint)
-        if world.path_free(path):
+        try:
+            path = shortest_path(World(region), start, goal, checkpoint=checkpoint)
+        except (InvalidMapError, NoValidPathError):
+            # The eroded region is below float resolution for its place, or its polygon
+            # lost a passage of a few ulps: plan this seed on the map itself.
+            path = None
+        if path is not None and world.path_free(path):
             return path
     return shortest_path(world, start, goal, checkpoint=checkpoint)
 

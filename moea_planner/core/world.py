@@ -471,7 +471,7 @@ def _inflation_scale(polygon: BaseGeometry) -> float:
     θ when that rounds to 0)."""
     quantum = math.pi / (2 * _BUFFER_QUAD_SEGS)
     widest = quantum
-    for ring in shapely.get_rings(polygon):
+    for ring in shapely.get_rings(shapely.get_parts(polygon)):     # every part's rings
         c = shapely.get_coordinates(ring)[:-1]
         if len(c) < 3:
             continue

@@ -1,0 +1,232 @@
+"""Fuzzing the planner (issue 21): random hostile worlds, every call judged by an oracle that
+shares none of the planner's predicates (``fuzz_cases.judge``; docs/benchmarks.md "Fuzzing").
+
+hypothesis picks the structural knobs of a case (scale 1e-6..1e6, origin, border, features,
+endpoint kinds, robot radius) and a seed for the rest; the world generator and the oracle are
+the plain functions of ``fuzz_cases`` that ``benchmarks/fuzz.py`` runs 10 000 times.
+Derandomized and database-free: CI sees the same examples on every run.
+
+Every planner bug the fuzzer found has a minimal reproduction below, kept as a regression
+test; the fuzz test would tolerate a failure only with the exact signature of a bug still open
+(``fuzz_cases.known_bug``, ``OPEN_BUGS``: none now).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, event, given, note, settings, strategies as st
+from shapely.geometry import LineString, Polygon
+
+from fuzz_cases import (BORDER_KINDS, ENDPOINT_KINDS, FEATURE_POOL, GOAL_ONLY_KINDS,
+                        OPEN_BUGS, ORIGIN_KINDS, Case, Knobs, judge, known_bug, make_case,
+                        reproduction, run_case)
+from moea_planner.core import (InvalidMapError, MapWarning, NoValidPathError, PlannerConfig,
+                               PlanResult, World, plan, shortest_path)
+
+knobs = st.builds(
+    Knobs,
+    scale_exp=st.floats(-6, 6),
+    aspect_exp=st.one_of(st.just(0.0), st.floats(-1, 1), st.floats(-3, 3)),
+    origin=st.sampled_from(ORIGIN_KINDS),
+    border=st.sampled_from(BORDER_KINDS),
+    features=st.lists(st.sampled_from(FEATURE_POOL), max_size=6).map(tuple),
+    start=st.sampled_from(ENDPOINT_KINDS),
+    goal=st.sampled_from(ENDPOINT_KINDS + GOAL_ONLY_KINDS),
+    radius=st.sampled_from((False,) * 5 + (True,)),
+)
+
+
+@pytest.mark.filterwarnings("ignore::moea_planner.core.MapWarning")
+@settings(max_examples=400, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(knobs=knobs, seed=st.integers(0, 2**63 - 1))
+def test_every_call_returns_a_correct_result_or_a_documented_error(knobs, seed):
+    """Each call returns a set the oracle accepts or raises the right documented error, within
+    CASE_TIMEOUT; a failure passes only with the signature of an open bug reproduced below."""
+    case = make_case(knobs, np.random.default_rng(seed))
+    outcome = run_case(case)                  # joined with a 20 s timeout: a hang fails
+    event(outcome.kind)
+    if outcome.failures:
+        bug = known_bug(case, outcome)
+        note(reproduction(case))
+        if bug in OPEN_BUGS:
+            event(f"known bug: {bug}")
+            return
+        pytest.fail("\n".join(outcome.failures) + "\n\n" + reproduction(case))
+
+
+# ----------------------------------------------------------------------------- the oracle itself
+def _square_case(start, goal, **kw) -> Case:
+    return Case(obstacles=[[[4, 4], [6, 4], [6, 6], [4, 6]]], start=start, goal=goal,
+                bounds=(0.0, 0.0, 10.0, 10.0), **kw)
+
+
+def _result(paths, objectives) -> PlanResult:
+    return PlanResult([np.asarray(p, float) for p in paths], np.asarray(objectives, float), 0,
+                      1, 0.0, "generations")
+
+
+def test_the_oracle_accepts_a_correct_path_and_its_objectives():
+    case = _square_case((1.0, 1.0), (9.0, 9.0))
+    path = [(1, 1), (6, 4), (9, 9)]
+    length = math.hypot(5, 3) + math.hypot(3, 5)
+    turn = abs(math.degrees(math.atan2(5, 3) - math.atan2(3, 5)))
+    assert judge(case, _result([path], [[length, -0.0, turn]])).failures == []
+
+
+@pytest.mark.parametrize("path, objectives, rule", [
+    ([(1, 1), (9, 9)], [11.3137084989848, 0.0, 0.0], "infeasible"),        # through the square
+    ([(1, 1), (6, 4), (9, 9)], [11.0, 0.0, 32.0], "length"),
+    ([(1, 1), (6, 4), (9, 9)], [11.6619037896906, -0.5, 28.0724869358], "clearance"),
+    ([(1, 1), (6, 4), (9, 9)], [11.6619037896906, 0.0, 30.0], "smoothness"),
+    ([(1, 1), (6, 4), (6, 4), (9, 9)], [11.6619037896906, 0.0, 14.0362434679], "zero-length segment"),
+    ([(1, 2), (6, 4), (9, 9)], [11.6, 0.0, 30.0], "endpoints"),
+    ([(1, 1), (4, 5), (9, 9)], [11.4, 0.0, 10.0], "infeasible"),            # along no edge: inside
+])
+def test_the_oracle_catches_each_broken_rule(path, objectives, rule):
+    failures = judge(_square_case((1.0, 1.0), (9.0, 9.0)), _result([path], [objectives])).failures
+    assert any(f.startswith(rule) for f in failures), failures
+
+
+def test_the_oracle_catches_a_path_through_a_shared_edge():
+    """Two squares sharing an edge: running along it enters neither square's interior but
+    crosses the closed zero-width gap (docs/algorithm.md)."""
+    case = Case(obstacles=[[[2, 2], [5, 2], [5, 8], [2, 8]], [[5, 2], [8, 2], [8, 8], [5, 8]]],
+                start=(5.0, 1.0), goal=(5.0, 9.0), bounds=(0.0, 0.0, 10.0, 10.0))
+    failures = judge(case, _result([[(5, 1), (5, 9)]], [[8.0, 0.0, 0.0]])).failures
+    assert any(f.startswith("zero-width gap crossed") for f in failures), failures
+    # the same along the border where an obstacle's edge lies on it
+    case = Case(obstacles=[[[0, 4], [3, 4], [3, 6], [0, 6]]], start=(0.0, 1.0), goal=(0.0, 9.0),
+                bounds=(0.0, 0.0, 10.0, 10.0))
+    failures = judge(case, _result([[(0, 1), (0, 9)]], [[8.0, 0.0, 0.0]])).failures
+    assert any(f.startswith("zero-width gap crossed") for f in failures), failures
+
+
+def test_the_no_path_oracle_finds_a_witness_tolerates_a_pinch_and_accepts_a_wall():
+    slit = Case(obstacles=[[[0, 4], [4.9, 4], [4.9, 5], [0, 5]], [[5.1, 4], [10, 4], [10, 5], [5.1, 5]]],
+                start=(5.0, 1.0), goal=(5.0, 9.0), bounds=(0.0, 0.0, 10.0, 10.0))
+    failures = judge(slit, NoValidPathError("no path")).failures
+    assert any(f.startswith("missed path") for f in failures), failures
+    pinch = Case(obstacles=[[[0, 4], [5, 5], [0, 6]], [[5, 5], [10, 4], [10, 6]]],
+                 start=(5.0, 1.0), goal=(5.0, 9.0), bounds=(0.0, 0.0, 10.0, 10.0))
+    outcome = judge(pinch, NoValidPathError("no path"))
+    assert outcome.failures == [] and outcome.notes == ["no path via pinch"]
+    closed = Case(obstacles=[[[0, 4], [5, 4], [5, 5], [0, 5]], [[5, 4], [10, 4], [10, 5], [5, 5]]],
+                  start=(5.0, 1.0), goal=(5.0, 9.0), bounds=(0.0, 0.0, 10.0, 10.0))
+    assert judge(closed, NoValidPathError("no path")).failures == []
+
+
+def test_the_oracle_catches_an_untyped_error_and_a_wrong_endpoint_error():
+    from moea_planner.core import StartOccupiedError
+    case = _square_case((1.0, 1.0), (9.0, 9.0))
+    assert judge(case, ZeroDivisionError("x")).failures[0].startswith("untyped")
+    assert judge(case, StartOccupiedError((1.0, 1.0))).failures[0].startswith("error")
+    assert judge(_square_case((5.0, 5.0), (9.0, 9.0)), StartOccupiedError((5.0, 5.0))).failures == []
+
+
+def test_a_case_replays_identically():
+    a = make_case(Knobs(features=("wall", "grid", "donut")), np.random.default_rng(5))
+    b = make_case(Knobs(features=("wall", "grid", "donut")), np.random.default_rng(5))
+    assert reproduction(a) == reproduction(b)
+
+
+# ----------------------------------------------------------------------------- bugs it found
+# Minimal reproductions of the planner bugs this fuzzer found (fuzz_cases.known_bug names
+# their signatures in the long mode's tally). Each failed on the core the fuzzer first ran
+# against; the fixes rejecting maps below float64's resolution count as fixes.
+
+def _world_or_rejected(obstacles, bounds):
+    """The World, or None when it is rejected as below float64's resolution (documented)."""
+    try:
+        return World.from_coordinates(obstacles, bounds=bounds)
+    except InvalidMapError as exc:
+        assert "resolution" in str(exc), exc
+        return None
+
+
+def test_found_bug_inflated_obstacles_keep_the_robot_radius():
+    """GEOS rounds a fillet's chord count to the nearest integer, so with one scale
+    1 / cos(pi / 16) for all corners a chord spanning 33.75 degrees came 2.4 % of r too
+    close: an 11-gon's (turns of 32.7 degrees) paths passed 0.978 r from it."""
+    angles = np.linspace(0, 2 * np.pi, 11, endpoint=False)
+    gon = np.column_stack([5 + np.cos(angles), 5 + np.sin(angles)]).tolist()
+    world = World.from_coordinates([gon], bounds=[0, 0, 10, 10], robot_radius=0.5)
+    assert world.free.boundary.distance(Polygon(gon)) >= 0.5 * (1 - 1e-12)
+    result = plan(world, (2.0, 5.0), (8.0, 5.0), PlannerConfig(population_size=8, generations=2), rng=0)
+    nearest = min(LineString(p).distance(Polygon(gon)) for p in result.paths)
+    assert nearest >= 0.5 * (1 - 1e-12), f"a path passes {nearest / 0.5:.4f} radii from the obstacle"
+
+
+def test_found_bug_a_repaired_multi_part_obstacle_keeps_the_robot_radius():
+    """A figure-eight ring whose lobes are 11-gons (turns of 32.7 degrees): make_valid splits it
+    into a MultiPolygon, whose corners got the 2.4 %-too-close scale while the inflation scale
+    read only single polygons' rings."""
+    angles = np.linspace(0, 2 * np.pi, 11, endpoint=False)
+    left = np.column_stack([3 + np.cos(angles), 5 + np.sin(angles)])
+    right = np.column_stack([7 - np.cos(angles), 5 + np.sin(angles)])    # mirrored: clockwise
+    with pytest.warns(MapWarning):
+        world = World.from_coordinates([np.vstack([left, right]).tolist()], bounds=[0, 0, 10, 10],
+                                       robot_radius=0.5)
+    lobe = Polygon(left)
+    result = plan(world, (3.0, 2.0), (3.0, 8.0), PlannerConfig(population_size=8, generations=2), rng=0)
+    nearest = min(LineString(p).distance(lobe) for p in result.paths)
+    assert nearest >= 0.5 * (1 - 1e-12), f"a path passes {nearest / 0.5:.4f} radii from the obstacle"
+
+
+def test_found_bug_an_accepted_map_is_not_rejected_by_the_widest_seed():
+    """widest_path plans in World(region), the free space eroded by the bottleneck clearance,
+    whose smaller extent can fail the resolution check the map itself passed; plan raised
+    InvalidMapError instead of planning that seed on the map."""
+    bounds = [-276031.52609651576, 24471.53334152476, -276031.52596557356, 24471.53367506105]
+    world = World.from_coordinates([], bounds=bounds)           # no obstacles; accepted
+    plan(world, (-276031.5260091262, 24471.533635070024), (-276031.5259967356, 24471.53352936891),
+         PlannerConfig(population_size=8, generations=2), rng=0)
+
+
+def test_found_bug_the_widest_seed_falls_back_when_its_eroded_region_has_no_path():
+    """widest_path let the NoValidPathError of its search in the eroded free space escape (a
+    slit 22 ulps wide erodes below resolution) instead of falling back on the map."""
+    x0, x1 = -104.29952508805808, -104.29951723577162            # a wall across the map with
+    ya, yb = -229766.20745035645, -229766.2074503558              # a slit 6.5e-10 (22 ulps) wide
+    bounds = [-104.29994167627534, -229766.20761102694, -104.29793178874884, -229766.2070196532]
+    wall = [[[x0, bounds[1]], [x0, ya], [x1, ya], [x1, bounds[1]]],
+            [[x0, yb], [x0, bounds[3]], [x1, bounds[3]], [x1, yb]]]
+    world = World.from_coordinates(wall, bounds=bounds)
+    start, goal = (-104.2996255824344, -229766.20723313338), (-104.29863798834735, -229766.20730044306)
+    assert len(shortest_path(world, np.array(start), np.array(goal))) == 4     # through the slit
+    plan(world, start, goal, PlannerConfig(population_size=8, generations=2), rng=0)
+
+
+def test_found_bug_chords_free_agrees_with_covers_far_from_the_origin():
+    """chords_free's obstacle core, eroded by 1e-6 of the extent, kept an obstacle's edge where
+    that erosion was below an ulp of the coordinates, so it rejected segments along the edge
+    that covers accepts and the only routes round the square were lost (NoValidPathError)."""
+    x0, x1, y0, y1 = 4e-7, 6e-7, 1e5 + 4e-7, 1e5 + 6e-7   # a 2e-7 square, a 1e-6 world at (0, 1e5)
+    world = _world_or_rejected([[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]], [0, 1e5, 1e-6, 1e5 + 1e-6])
+    if world is None:
+        return
+    a, b = np.array([[x0, y0]]), np.array([[x1, y0]])           # along the bottom edge
+    assert world.segments_free(a, b)[0] and world.chords_free(a, b)[0]
+    plan(world, (x0, y0), (x1, y1), PlannerConfig(population_size=8, generations=2), rng=0)
+
+
+def test_found_bug_free_space_excludes_the_obstacles_far_from_the_origin():
+    """Far from the origin GEOS's overlay (its snapping fallback, tolerance ~1e-12 of the
+    coordinates) moved a pentagon's corner onto a triangle's apex 8.5e-8 away: World.free held
+    points 3e-8 deep inside the pentagon, and a returned path entered it by 5.3e-8."""
+    pentagon = [[-138511.87679747387, 7.640724078645242], [-138511.876798309, 7.640724444886843],
+                [-138511.87679839833, 7.64072508503404], [-138511.8767974587, 7.640724780699662],
+                [-138511.8767969728, 7.640724254931099]]
+    triangle = [[-138511.8767973935, 7.64072410692596], [-138511.87679739247, 7.640723908109309],
+                [-138511.87679709183, 7.640724013880823]]    # apex (nearly) on the pentagon's edge
+    world = _world_or_rejected([pentagon, triangle],
+                               [-138511.8768024, 7.6407214, -138511.8767938, 7.6407264])
+    if world is None:
+        return
+    corner = np.array(pentagon[0])
+    inside = corner + 0.1 * (np.mean(pentagon, axis=0) - corner)    # 3e-8 deep in the pentagon
+    assert Polygon(pentagon).contains(shapely.Point(inside))
+    assert not world.is_free(inside[None])[0]
