@@ -66,3 +66,18 @@ def test_small_hypervolumes_equal_an_exact_grid_count():
     for k in range(len(points)):
         covered = (cells[:, None, :] >= points[k][None, :, :]).all(axis=2).any(axis=1)
         assert _hypervolumes(points[k:k + 1], ref)[0] == pytest.approx(covered.sum() / 512)
+
+
+def test_keep_representative_puts_the_selected_extremes_and_routes_first():
+    from moea_planner.core.selection import keep_representative
+
+    rng = np.random.default_rng(2)
+    x = np.sort(rng.random(50))
+    objectives = np.column_stack([x, 1 - x, rng.random(50)])
+    routes = (np.arange(50) % 4 == 0).astype(int) + (np.arange(50) == 7) * 2   # 3 routes
+    keep = keep_representative(objectives, routes, 8, selected=20)
+    assert len(keep) == 8 and 20 in keep and keep == sorted(keep)
+    assert set(extremes(objectives)) <= set(keep)
+    assert len({int(routes[k]) for k in keep}) == 3
+    assert keep_representative(objectives, routes, 0, 20) == list(range(50))
+    assert keep_representative(objectives, routes, 60, 20) == list(range(50))

@@ -187,3 +187,16 @@ def _hypervolumes(points: np.ndarray, ref: np.ndarray) -> np.ndarray:
         area = (widths * np.maximum(ref[1] - ys, 0.0)).sum(axis=1)
         volume += area * (z[:, k + 1] - z[:, k])
     return volume
+
+
+def keep_representative(objectives: np.ndarray, routes: np.ndarray, count: int,
+                        selected: int) -> list[int]:
+    """The ``count`` rows a client asking for at most ``count`` paths gets (all when there
+    are no more than that): the selected row, each objective's extreme, each route's best
+    compromise, then the rows adding most hypervolume (:func:`representative`). Ascending."""
+    objectives = np.asarray(objectives, dtype=float).reshape(-1, 3)
+    if count <= 0 or count >= len(objectives):
+        return list(range(len(objectives)))
+    first = [selected, *extremes(objectives),
+             *route_alternatives(objectives, np.asarray(routes), len(objectives))]
+    return representative(objectives, count, first)
