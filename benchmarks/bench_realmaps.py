@@ -343,6 +343,15 @@ def make_cases(grid: RawGrid, world, n: int, seed: int = CASE_SEED) -> list[Case
 
 
 # --------------------------------------------------------------------------- references
+def reference_world(grid: RawGrid, radius: float, *, simplify: bool = False):
+    """A World of the raw grid built anew by ``grid_world`` (its own caches, never the
+    planner's world): obstacles = the occupied and unknown cells, inflated exactly by
+    ``radius`` metres (``simplify`` False; True would let them grow by a quarter cell)."""
+    return grid_world(grid.data, grid.resolution, grid.origin,
+                      occupied_threshold=OCCUPIED_THRESHOLD, unknown_is_obstacle=True,
+                      robot_radius=radius, simplify=simplify)
+
+
 class References:
     """Exact shortest length and bottleneck clearance per (map, radius, case), computed on a
     World built here with ``grid_world`` from the raw grid (no simplification, its own caches,
@@ -358,9 +367,7 @@ class References:
     def _world(self, grid: RawGrid, radius: float):
         key = (grid.digest, radius)
         if key not in self.worlds:
-            self.worlds[key] = grid_world(grid.data, grid.resolution, grid.origin,
-                                          occupied_threshold=OCCUPIED_THRESHOLD,
-                                          unknown_is_obstacle=True, robot_radius=radius)
+            self.worlds[key] = reference_world(grid, radius)
         return self.worlds[key]
 
     def get(self, grid: RawGrid, radius: float, case: Case) -> dict:

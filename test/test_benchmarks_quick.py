@@ -3,7 +3,9 @@
 The quick end-to-end run (``benchmarks.paper_eval --quick``) is marked slow; it checks that
 the outputs exist and are well-formed, never how fast anything was. bench_realmaps' case
 generation and raw-grid checker are tested on a synthetic grid and on tb3_world (skipped when
-../shared/maps/nav2 is missing); its ``--quick`` run takes a few seconds.
+../shared/maps/nav2 is missing); its ``--quick`` run takes a few seconds. bench_tradeoff's
+blocking check and set clearances are tested on a one-obstacle world, its ``--quick`` run
+(both safety measures, tb3_world) end to end in a few seconds.
 """
 from __future__ import annotations
 
@@ -443,3 +445,123 @@ def test_bench_realmaps_quick_run_writes_json(tmp_path, capsys):
     assert run["plans"][0]["size"] > 0 and run["budget"]["size"] > 0
     assert run["dijkstra_s"] > 0 and run["reference"]["shortest"] >= run["distance"]
     assert {t["kind"] for t in data["targets"]} == {"speed", "quality"}
+
+
+# --------------------------------------------------------------------------- bench_tradeoff
+def _two_route_world():
+    """A 10 x 10 room with one block, [4, 6] x [4, 8], between (1, 5) and (9, 5): the way
+    below it (taut: round (4, 4) and (6, 4)) is shorter and smoother than the way above."""
+    world = World.from_coordinates([[[4, 4], [6, 4], [6, 8], [4, 8]]], bounds=[0, 0, 10, 10])
+    start, goal = np.array([1.0, 5.0]), np.array([9.0, 5.0])
+    below = np.array([start, [4, 4], [6, 4], goal], dtype=float)
+    above = np.array([start, [4, 8], [6, 8], goal], dtype=float)
+    loose_below = np.array([start, [3, 2], [7, 2], goal], dtype=float)   # not taut
+    return world, start, goal, below, above, loose_below
+
+
+def _set_of(world, start, goal, paths, best):
+    from moea_planner.core import PlanResult
+
+    objectives = np.array([evaluate_path(world, p) for p in paths])
+    return PlanResult(list(paths), objectives, best, 0, 0.0, "", start=start, goal=goal,
+                      routes=np.arange(len(paths)))
+
+
+def test_bench_tradeoff_blocking_check_on_a_two_route_world():
+    from benchmarks.bench_tradeoff import blocking_check, route_paths
+    from moea_planner.core.routes import RouteSignature
+
+    world, start, goal, below, above, loose_below = _two_route_world()
+    taut = route_paths(world, start, goal)
+    signature = RouteSignature(world, start, goal)
+    assert sorted(taut) == sorted(k.tobytes() for k in signature.of_paths([below, above]))
+    # Only the longer way in the set: blocking it finds the way below, which dominates it.
+    check = blocking_check(world, _set_of(world, start, goal, [above], 0), None)
+    assert check["found"] and check["nondominated"] and not check["contained"]
+    assert check["source"] == "taut" and len(check["barriers"]) == 1 and check["snap_m"] == 0.0
+    assert check["route"] is None
+    np.testing.assert_allclose(check["alternative"], below)
+    np.testing.assert_allclose(check["objectives"], evaluate_path(world, below))
+    # Both ways in the set, the one above as the best compromise: the way below is in it.
+    check = blocking_check(world, _set_of(world, start, goal, [below, above], 1), None, taut)
+    assert check["found"] and check["nondominated"] and check["contained"] and check["route"] == 0
+    # The way below blocked: the way above is dominated (longer, sharper, no safer).
+    check = blocking_check(world, _set_of(world, start, goal, [below, above], 0), None, taut)
+    assert check["found"] and not check["nondominated"] and check["contained"]
+    np.testing.assert_allclose(check["alternative"], above)
+    # A slack path of the way below: its taut path is blocked; the way above is safer than
+    # nothing the set holds, so it is non-dominated and missing.
+    loose = _set_of(world, start, goal, [loose_below], 0)
+    check = blocking_check(world, loose, None, taut)
+    assert check["found"] and check["source"] == "taut" and len(check["barriers"]) == 1
+    assert check["nondominated"] and not check["contained"]
+    assert check["blocked_length"] == pytest.approx(evaluate_path(world, below)[0])
+    np.testing.assert_allclose(check["alternative"], above)
+    # Without the taut paths the slack path itself is blocked: its barrier's end moves from
+    # a bend ((3, 2) and (7, 2) are equally near the middle) to the nearest boundary point,
+    # 2 below it on the room's wall, the corridor leaks, and the taut path found through it
+    # is blocked next.
+    check = blocking_check(world, loose, None, {})
+    assert check["found"] and check["source"] == "set" and len(check["barriers"]) == 2
+    assert check["snap_m"] == pytest.approx(2.0)
+    x, y = check["barriers"][0][0]
+    assert y == pytest.approx(0.0) and min(abs(x - 3.0), abs(x - 7.0)) == pytest.approx(0.0)
+    np.testing.assert_allclose(check["alternative"], above)
+    assert check["blocked_length"] == pytest.approx(evaluate_path(world, loose_below)[0])
+    # No more barriers allowed than one: the leak is reported, not an alternative.
+    check = blocking_check(world, loose, None, {}, max_barriers=1)
+    assert not check["found"] and "leaks" in check["reason"]
+
+
+def test_bench_tradeoff_set_clearances_match_the_per_path_measures():
+    from benchmarks.bench_tradeoff import set_clearances
+    from moea_planner.core import path_safety
+    from moea_planner.core.corridor import CorridorMeasure
+
+    world, start, goal, below, above, loose_below = _two_route_world()
+    paths = [below, above, loose_below, np.array([start, [2, 9], goal])]
+    measure = CorridorMeasure(start, goal, 1.0)
+    corridor, whole = set_clearances(world, paths, measure)
+    np.testing.assert_array_equal(corridor, [measure.path_clearance(world, p) for p in paths])
+    np.testing.assert_array_equal(whole, [-path_safety(world, p) for p in paths])
+    assert corridor[2] > whole[2] == pytest.approx(1.0)   # the loose path's least: near the start
+    assert [len(v) for v in set_clearances(world, [], measure)] == [0, 0]
+
+
+def test_bench_tradeoff_bad_arguments_and_missing_maps(tmp_path, capsys):
+    from benchmarks.bench_tradeoff import main
+
+    missing = tmp_path / "no_maps_here"
+    assert main(["--quick", "--maps-dir", str(missing)]) == 2
+    err = capsys.readouterr().err
+    assert str(missing) in err and "Traceback" not in err
+    assert main(["--quick", "--maps-dir", str(tmp_path)]) == 2
+    assert "tb3_world.yaml" in capsys.readouterr().err
+    for argv in (["--seeds", "0"], ["--rel-tol", "1.5"], ["--cases", "x"]):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        assert exc.value.code == 2
+
+
+def test_bench_tradeoff_quick_run_writes_json(tmp_path, capsys):
+    from benchmarks.bench_tradeoff import main
+
+    _nav2_maps()
+    out = tmp_path / "tradeoff.json"
+    assert main(["--quick", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "PASS  [quality] 0 returned paths violating the raw grid (both measures)" in text
+    assert "safety='corridor' per case" in text and "safety='path' per case" in text
+    data = json.loads(out.read_text())
+    assert data["settings"]["quick"] is True and data["quality_pass"] is True
+    assert [r["safety"] for r in data["runs"]] == ["corridor", "path"]
+    for run in data["runs"]:
+        assert run["map"] == "tb3_world" and run["violations"] == [] and run["errors"] == []
+        (p,) = run["plans"]
+        assert p["size"] > 0 and p["elapsed_s"] > 0 and p["routes"] >= 1
+        limits = run["limits"]
+        assert limits["corridor"] >= limits["path"] > 0        # the zones only relax the limit
+        assert 0 < run["corridor_ratio"] <= 1.01 and 0 < run["path_ratio"] <= 1.01
+        assert set(p["blocking"]) >= {"found", "nondominated", "contained", "barriers"}
+    assert data["runs"][0]["corridor_ratio"] >= 0.95
+    assert {t["kind"] for t in data["targets"]} == {"quality", "comparison"}

@@ -223,7 +223,7 @@ def test_simplified_inflated_obstacles_contain_the_inflated_cells_within_the_bou
     data[:12, :12] = data[-12:, -12:] = 0               # room for start and goal
     resolution, radius = 0.05, 0.12
     exact = grid_world(data, resolution, robot_radius=radius, simplify=False)
-    simple = grid_world(data, resolution, robot_radius=radius)
+    simple = grid_world(data, resolution, robot_radius=radius, simplify=True)
     growth = occupancy.SIMPLIFY_CELLS * resolution
     assert simple.simplify == growth and exact.simplify == 0.0
     assert len(simple.obstacles) == len(exact.obstacles)
