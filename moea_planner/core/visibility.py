@@ -259,7 +259,9 @@ class VisibilityGraph:
                       barriers: np.ndarray | None = None) -> np.ndarray:
         """Exact Euclidean shortest collision-free path, (N, 2) float64, start and goal
         included. ``barriers`` (Q, 2, 2): segments the path must not touch (per query: the
-        map's edge states stay valid without them).
+        map's edge states stay valid without them); exact only for barriers whose both ends
+        lie on the free space's boundary (as :func:`~.seeding.route_seeds` builds them),
+        since the graph bends at the boundary's corners only, never round a barrier's end.
 
         Raises:
             NoValidPathError: no free route joins start and goal.
