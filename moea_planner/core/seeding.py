@@ -43,6 +43,9 @@ _MAX_SAMPLING_ROUNDS = 100
 #: below any tolerance asked for.
 _MAX_BISECTIONS = 60
 
+#: Cell centres per clearance query of the paper's grid seed (a few tens of milliseconds).
+_CLEARANCE_BLOCK = 16_384
+
 #: A first guess of one erosion's time per free-space vertex, on the high side (15–50 µs per
 #: vertex on Nav2's depot grid, on this project's VM).
 _BUFFER_SECONDS_PER_VERTEX = 50e-6
@@ -201,7 +204,7 @@ def safest_path(world: World, start: np.ndarray, goal: np.ndarray, cells: int = 
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     while cells <= max_cells:
         checkpoint()
-        path = _grid_safest_path(world, start, goal, cells)
+        path = _grid_safest_path(world, start, goal, cells, checkpoint)
         if path is not None and world.path_free(path):
             return _shortcut_keeping_clearance(world, path)
         cells *= 2
@@ -310,13 +313,22 @@ def widest_path(world: World, start: np.ndarray, goal: np.ndarray, *,
     return shortest_path(world, start, goal, checkpoint=checkpoint)
 
 
-def _grid_safest_path(world: World, start, goal, cells: int) -> np.ndarray | None:
+def _grid_safest_path(world: World, start, goal, cells: int,
+                      checkpoint: Checkpoint = no_checkpoint) -> np.ndarray | None:
     xmin, ymin, xmax, ymax = world.bounds
     xs = xmin + (np.arange(cells) + 0.5) * (xmax - xmin) / cells
     ys = ymin + (np.arange(cells) + 0.5) * (ymax - ymin) / cells
     gx, gy = np.meshgrid(xs, ys)
     centres = np.column_stack([gx.ravel(), gy.ravel()])
-    clearance = world.cached(("clearance_grid", cells), lambda: world.point_clearance(centres))
+    def clearances():          # in blocks, so that a budget or cancel is heard in between
+        out = np.empty(len(centres))
+        for first in range(0, len(centres), _CLEARANCE_BLOCK):
+            checkpoint()
+            out[first:first + _CLEARANCE_BLOCK] = world.point_clearance(
+                centres[first:first + _CLEARANCE_BLOCK])
+        return out
+
+    clearance = world.cached(("clearance_grid", cells), clearances)
     cell_of = lambda p: (min(int((p[1] - ymin) / (ymax - ymin) * cells), cells - 1) * cells
                          + min(int((p[0] - xmin) / (xmax - xmin) * cells), cells - 1))
     s_cell, g_cell = cell_of(start), cell_of(goal)
@@ -333,8 +345,10 @@ def _grid_safest_path(world: World, start, goal, cells: int) -> np.ndarray | Non
     n = cells * cells
     # Bottleneck value: the widest s-g route runs along the maximum spanning tree.
     top = edge_clear.max()
+    checkpoint()
     mst = minimum_spanning_tree(coo_matrix((top - edge_clear + 1.0, (pairs[:, 0], pairs[:, 1])),
                                            shape=(n, n)).tocsr())
+    checkpoint()
     order, pred = breadth_first_order(mst, s_cell, directed=False, return_predecessors=True)
     if pred[g_cell] < 0 and g_cell != s_cell:
         return None
@@ -344,6 +358,7 @@ def _grid_safest_path(world: World, start, goal, cells: int) -> np.ndarray | Non
     step = (xmax - xmin) / cells
     w = step / np.minimum(c[ok[:, 0]], c[ok[:, 1]])
     graph = coo_matrix((w, (ok[:, 0], ok[:, 1])), shape=(n, n)).tocsr()
+    checkpoint()
     dist, pred = dijkstra(graph, directed=False, indices=s_cell, return_predecessors=True)
     if not np.isfinite(dist[g_cell]):
         return None
