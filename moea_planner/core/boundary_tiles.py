@@ -35,6 +35,9 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+#: Segments per piece that long rings are cut into (see :func:`_pieces`).
+PIECE_SEGMENTS = 32
+
 #: Tiles per side of the map, at most. 16 × 16 won over 8 × 8 and 32 × 32 on the potholes
 #: scenarios (callgrind, docs/performance.md).
 MAX_TILES = 16
@@ -71,7 +74,7 @@ class TiledBoundary:
     """
 
     def __init__(self, boundary: BaseGeometry, bounds: tuple[float, float, float, float]):
-        rings = np.array(list(getattr(boundary, "geoms", [boundary])), dtype=object)
+        rings = _pieces(np.array(list(getattr(boundary, "geoms", [boundary])), dtype=object))
         vertices = max(int(shapely.get_num_coordinates(boundary)), 1)
         tiles = min(MAX_TILES, math.isqrt(MAX_COORDINATES // vertices))
         xmin, ymin, xmax, ymax = bounds
@@ -159,3 +162,22 @@ def _distance_lower(lo: np.ndarray, hi: np.ndarray, rings: np.ndarray) -> np.nda
     boxes = shapely.box(lo[box, 0], lo[box, 1], hi[box, 0], hi[box, 1])
     lower[box, ring] = shapely.distance(boxes, rings[ring])
     return lower
+
+
+def _pieces(rings: np.ndarray) -> np.ndarray:
+    """The rings cut into open pieces of at most :data:`PIECE_SEGMENTS` segments (each
+    sharing its end vertices with the next): the same point set, but GEOS can skip a far piece
+    of a long ring (a map's outer wall) by its bounding box instead of measuring all of it."""
+    counts = shapely.get_num_coordinates(rings) - 1                 # segments per ring
+    if counts.max(initial=0) <= PIECE_SEGMENTS:
+        return rings
+    out = []
+    for ring, n in zip(rings.tolist(), counts.tolist()):
+        if n <= PIECE_SEGMENTS:
+            out.append(ring)
+            continue
+        coords = shapely.get_coordinates(ring)
+        starts = np.arange(0, n, PIECE_SEGMENTS)
+        out.extend(shapely.linestrings(coords[k:min(k + PIECE_SEGMENTS, n) + 1])
+                   for k in starts.tolist())
+    return np.array(out, dtype=object)
