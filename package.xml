@@ -8,6 +8,8 @@
   <maintainer email="maintainers@moea-planner.invalid">moea_planner maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every runtime import of moea_planner/ (ROS packages, then rosdep keys). moocore and
+       pymoo are imported only by benchmarks/ (setup.py's "bench" extra). -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -15,6 +17,8 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>moea_planner_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

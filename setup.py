@@ -14,9 +14,6 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
-        # `ros2 run moea_planner planner_node` looks in lib/<package>; pip ignores setup.cfg's
-        # install_scripts, so a small launcher is installed there explicitly.
-        ("lib/" + package_name, ["scripts/planner_node"]),
     ],
     install_requires=[
         "numpy>=1.24",
@@ -37,6 +34,9 @@ setup(
     maintainer_email="maintainers@moea-planner.invalid",
     description="Multi-objective evolutionary path planner returning the Pareto set of paths.",
     license="Apache-2.0",
+    # The one way `planner_node` is installed: a console script, which setup.cfg sends to
+    # lib/moea_planner/ (where `ros2 run` looks) under colcon; a pip install puts it in bin/
+    # and scripts/bootstrap_ros.sh links it into the venv's lib/moea_planner/.
     entry_points={
         "console_scripts": [
             "moea_plan = moea_planner.cli:main",

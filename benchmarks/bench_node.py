@@ -15,11 +15,22 @@
    ``occupancy_to_polygons``, and the full ``grid_world`` (World with its unions) the worker
    builds. Target: 4000 x 4000 <= 1 s. Median of ``--repeats`` runs each.
 
-The map is ../shared/maps/potholes.txt (not part of the project): pass ``--map PATH`` or set
-MOEA_PLANNER_SHARED_MAPS to the directory holding it. DDS stays on this machine
+3. ``--first-answer`` (issue 18): the node's first answer after a new map. The node runs in
+   its own process (paper defaults, robot radius 0.2 m, seed 1); for each of nav2's depot and
+   TurtleBot3's tb3_world (../shared/maps/nav2/, map_server YAML + PGM sent as an
+   OccupancyGrid), alternating so that every grid is a new map, the client publishes the
+   grid and sends a request as soon as the node has logged the grid's arrival (sent at once,
+   a request can overtake the grid, which is another topic): ``~/plan`` without a budget, or
+   a ``~/compute_pareto_set`` goal with ``max_planning_time`` 1.0 s. Reported: the time from
+   publishing the map to the answer, and the preparation time of the node's
+   ``map ready`` log line. Target: <= 1.5 s.
+
+The map of 1 and 2 is ../shared/maps/potholes.txt (not part of the project): pass ``--map
+PATH`` or set MOEA_PLANNER_SHARED_MAPS to the directory holding it. DDS stays on this machine
 (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, random ROS_DOMAIN_ID unless one is set).
 
     .venv/bin/python benchmarks/bench_node.py [--runs 5] [--map PATH]
+    .venv/bin/python benchmarks/bench_node.py --first-answer [--repeats 3]
 """
 from __future__ import annotations
 
@@ -53,7 +64,6 @@ from moea_planner.core import plan  # noqa: E402
 from moea_planner.core.occupancy import grid_world, occupancy_to_polygons  # noqa: E402
 from moea_planner.maps import load_map  # noqa: E402
 from moea_planner.ros.conversions import grid_from_msg, pareto_set_msg  # noqa: E402
-from moea_planner.ros.node import stop_executor  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_E = ((120.0, 120.0), (1800.0, 1800.0))
@@ -168,7 +178,7 @@ def bench_service(map_path: Path, runs: int) -> None:
     finally:
         stop.set()
         spinner.join()
-        stop_executor(executor)
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         proc.terminate()
@@ -233,6 +243,158 @@ def bench_grids(map_path: Path, sizes: list[int], repeats: int) -> None:
               + ("  (target <= 1 s)" if cells == 4000 else ""))
 
 
+#: map -> (start, goal) of the first-answer benchmark (far apart, clearance > 0.4 m).
+FIRST_ANSWER_CASES = {"depot": ((2.0, 2.0), (28.0, 13.0)),
+                      "tb3_world": ((-0.5, -1.8), (0.5, 1.8))}
+
+
+def occupancy_msg(yaml_path: Path) -> OccupancyGrid:
+    """A map_server YAML + PGM as the OccupancyGrid map_server publishes (trinary mode:
+    100 above occupied_thresh, 0 below free_thresh, -1 between; row 0 = the bottom)."""
+    import yaml
+    from PIL import Image
+
+    doc = yaml.safe_load(yaml_path.read_text())
+    pixels = np.asarray(Image.open(yaml_path.parent / doc["image"]).convert("L"), dtype=float)
+    p = pixels / 255.0 if doc.get("negate", 0) else (255.0 - pixels) / 255.0
+    data = np.full(p.shape, -1, dtype=np.int8)
+    data[p > doc["occupied_thresh"]] = 100
+    data[p < doc["free_thresh"]] = 0
+    msg = OccupancyGrid()
+    msg.header.frame_id = "map"
+    msg.info.resolution = float(doc["resolution"])
+    msg.info.height, msg.info.width = data.shape
+    msg.info.origin.position.x, msg.info.origin.position.y = map(float, doc["origin"][:2])
+    msg.info.origin.orientation.w = 1.0
+    msg.data = np.flipud(data).ravel().tobytes()
+    return msg
+
+
+def _seconds(duration) -> float:
+    return duration.sec + duration.nanosec * 1e-9
+
+
+def bench_first_answer(maps_dir: Path, repeats: int) -> None:
+    from action_msgs.msg import GoalStatus
+    from moea_planner_interfaces.action import ComputeParetoSet
+    from rcl_interfaces.msg import Log
+    from rclpy.action import ActionClient
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    grids = {name: occupancy_msg(maps_dir / f"{name}.yaml") for name in FIRST_ANSWER_CASES}
+    cmd = [sys.executable, "-m", "moea_planner.ros.node", "--ros-args",
+           "-p", "robot_radius:=0.2", "-p", "seed:=1"]
+    proc = subprocess.Popen(cmd, env=dict(os.environ), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    context = Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("bench_first_answer", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05)
+                                               for _ in iter(stop.is_set, True)], daemon=True)
+    ready_lines: list[tuple[float, str]] = []
+    received: list[float] = []
+
+    def on_log(m: Log) -> None:
+        if m.name != "planner":
+            return
+        if m.msg.startswith("map ready"):
+            ready_lines.append((time.monotonic(), m.msg))
+        elif m.msg.startswith("map: "):
+            received.append(time.monotonic())
+    node.create_subscription(Log, "/rosout", on_log,
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    spinner.start()
+    try:
+        publisher = node.create_publisher(OccupancyGrid, "map", latched)
+        client = node.create_client(PlanParetoSet, "planner/plan")
+        action = ActionClient(node, ComputeParetoSet, "planner/compute_pareto_set")
+        if not (client.wait_for_service(timeout_sec=60.0) and action.wait_for_server(timeout_sec=60.0)):
+            sys.exit("planner_node did not come up")
+        deadline = time.monotonic() + 30.0
+        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+            stop.wait(0.01)
+
+        def request(name: str, mode: str):
+            (sx, sy), (gx, gy) = FIRST_ANSWER_CASES[name]
+            done = threading.Event()
+            out = {}
+            if mode == "service":
+                req = PlanParetoSet.Request(use_start=True)
+            else:
+                req = ComputeParetoSet.Goal(use_start=True, max_planning_time=1.0)
+            for pose, x, y in ((req.start, sx, sy), (req.goal, gx, gy)):
+                pose.header.frame_id = "map"
+                pose.pose.position.x, pose.pose.position.y = x, y
+                pose.pose.orientation.w = 1.0
+            if mode == "service":
+                f = client.call_async(req)
+                f.add_done_callback(lambda f: (out.update(
+                    code=f.result().error_code, paths=len(f.result().pareto_set.paths),
+                    planned=_seconds(f.result().pareto_set.planning_time),
+                    t=time.monotonic()), done.set()))
+            else:
+                def accepted(f):
+                    f.result().get_result_async().add_done_callback(lambda r: (out.update(
+                        code=r.result().result.error_code,
+                        paths=len(r.result().result.pareto_set.paths),
+                        planned=_seconds(r.result().result.pareto_set.planning_time),
+                        ok=r.result().status == GoalStatus.STATUS_SUCCEEDED,
+                        t=time.monotonic()), done.set()))
+                action.send_goal_async(req).add_done_callback(accepted)
+            return done, out
+
+        rows = []
+        order = [name for _ in range(repeats) for name in FIRST_ANSWER_CASES]
+        for mode in ("service", "action, budget 1 s"):
+            for name in order:
+                seen, got = len(ready_lines), len(received)
+                t0 = time.monotonic()
+                publisher.publish(grids[name])
+                # DDS does not order a service request after a message on another topic: a
+                # request sent at once may overtake the grid and be planned on the old map.
+                # So it goes as soon as the node logs that the grid arrived (before preparing).
+                wait = time.monotonic() + 10.0
+                while len(received) == got and time.monotonic() < wait:
+                    stop.wait(0.001)
+                sent = time.monotonic()
+                done, out = request(name, "service" if mode == "service" else "action")
+                if not done.wait(120.0):
+                    sys.exit(f"no answer on {name}")
+                wait = time.monotonic() + 5.0
+                while len(ready_lines) == seen and time.monotonic() < wait:
+                    stop.wait(0.01)
+                line = ready_lines[seen][1] if len(ready_lines) > seen else "(no map ready line)"
+                prepared = line.split("prepared in ")[1].split(" s")[0] if "prepared in" in line else "?"
+                rows.append((mode, name, out["t"] - t0, out["code"], out["paths"], prepared, line,
+                             sent - t0, out["planned"]))
+        print("First answer after a new map (node in its own process, paper defaults, robot "
+              "radius 0.2 m; time from publishing the OccupancyGrid to the answer; target <= 1.5 s):")
+        for mode in ("service", "action, budget 1 s"):
+            for name in FIRST_ANSWER_CASES:
+                mine = [r for r in rows if r[0] == mode and r[1] == name]
+                times = [r[2] for r in mine]
+                print(f"  {mode:>18} {name:>10}: median {statistics.median(times):.3f} s "
+                      f"(runs {', '.join(f'{t:.3f}' for t in times)}); codes "
+                      f"{sorted({r[3] for r in mine})}; paths {[r[4] for r in mine]}; map ready "
+                      f"after {', '.join(r[5] for r in mine)} s; request sent after "
+                      f"{', '.join(f'{r[7]:.3f}' for r in mine)} s; planning_time "
+                      f"{', '.join(f'{r[8]:.3f}' for r in mine)} s")
+        print(f"  e.g. {rows[0][6]}")
+    finally:
+        stop.set()
+        spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--map", help="potholes.txt (default: ../shared/maps or "
@@ -241,7 +403,13 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timings per grid size")
     parser.add_argument("--grid-sizes", type=int, nargs="+", default=[1000, 4000])
     parser.add_argument("--skip-service", action="store_true")
+    parser.add_argument("--first-answer", action="store_true",
+                        help="only the first answer after a new map (depot, tb3_world)")
+    parser.add_argument("--maps-dir", default=str(ROOT.parent / "shared" / "maps" / "nav2"))
     args = parser.parse_args()
+    if args.first_answer:
+        bench_first_answer(Path(args.maps_dir), args.repeats)
+        return
     map_path = find_map(args.map)
     if not args.skip_service:
         bench_service(map_path, max(args.runs, 5))

@@ -34,3 +34,7 @@ planner:
     # Behaviour and display
     plan_on_goal: true
     marker_colour_by: length     # length | safety | smoothness
+    feedback_period: 0.1         # seconds between ~/compute_pareto_set feedback messages
+    replan_on_change: true       # replan the standing goal_pose goal when the map changes
+    # Lifecycle: true = configure and activate at start-up; false = wait for lifecycle_manager
+    autostart: true

@@ -7,12 +7,14 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(nav_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ParetoPath.msg"
   "msg/ParetoSet.msg"
   "srv/PlanParetoSet.srv"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs nav_msgs
+  "action/ComputeParetoSet.action"
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs nav_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,8 +3,8 @@
 <package format="3">
   <name>moea_planner_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages and services of moea_planner: a Pareto set of paths and the ~/plan service
-    that returns it.</description>
+  <description>Messages, service and action of moea_planner: a Pareto set of paths, the ~/plan
+    service and the ~/compute_pareto_set action that return it.</description>
   <maintainer email="maintainers@moea-planner.invalid">moea_planner maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +15,7 @@
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>nav_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -8,6 +8,7 @@ they are never imported in that case.
 """
 from __future__ import annotations
 
+import gc
 import os
 import random
 
@@ -24,6 +25,7 @@ def ros_unavailable() -> str | None:
     """None if rclpy, the message packages and moea_planner_interfaces import; else why not."""
     if not _ros_problem:
         try:
+            import moea_planner_interfaces.action  # noqa: F401
             import moea_planner_interfaces.srv  # noqa: F401
             import nav_msgs.msg  # noqa: F401
             import rclpy  # noqa: F401
@@ -60,24 +62,32 @@ def ros_context():
     try:
         yield context
     finally:
+        # A destroyed LifecycleNode keeps its rcl node (and the /rosout publisher registered
+        # under its name) until the Python object is collected: its lifecycle state machine
+        # holds the handle (rclpy 7.1.6), and callbacks bound to the node form reference
+        # cycles. Collected later, during another test, it would unregister that test's
+        # 'planner' from /rosout, so collect it now.
+        gc.collect()
         rclpy.try_shutdown(context=context)
 
 
 @pytest.fixture
 def ros_graph(ros_context):
-    """Factory ``build(planner=None, **params) -> (node, probe)``: a PlannerNode with the
-    FAST test settings updated by ``params`` (``planner`` replaces plan()) and a Probe node, spun on one MultiThreadedExecutor and
-    connected. Teardown: planner shutdown (while still spinning, so waiting requests get
+    """Factory ``build(planner=None, prepare=None, **params) -> (node, probe)``: a PlannerNode
+    with the FAST test settings updated by ``params`` (``planner`` replaces the core's Planner,
+    ``prepare`` its prepare_world) and a Probe node, spun on one MultiThreadedExecutor and
+    (unless ``connect=False``: a node that is not active yet) connected. Teardown: planner shutdown (while still spinning, so waiting requests get
     their CANCELLED response), stop the spinner, destroy the nodes."""
     from ros_support import Probe, Spinner, make_planner
 
     made = []
 
-    def build(planner=None, **params):
-        planner = make_planner(ros_context, planner, **params)
+    def build(planner=None, prepare=None, *, connect=True, **params):
+        planner = make_planner(ros_context, planner, prepare, **params)
         probe = Probe(ros_context)
         made.append((planner, probe, Spinner(ros_context, planner, probe)))
-        probe.wait_connected()
+        if connect:
+            probe.wait_connected()
         return planner, probe
 
     try:

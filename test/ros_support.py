@@ -3,31 +3,37 @@
 ``Spinner`` spins a MultiThreadedExecutor in a thread the reliable way measured in
 ../shared/ros-wheels.md (spin_once with a stop flag; join; then shutdown). ``Probe`` is the
 test's own node: publishers for every planner input, subscribers recording every output
-(and the planner's log lines on /rosout), and service clients. ``HeldPlanner`` stands in
-for plan() when a test decides when plans finish. Nothing here sleeps: waits are
+(and the planner's log lines on /rosout), service clients, the action client and the
+lifecycle clients. ``HeldPlanner`` stands in for the core's Planner when a test decides when
+plans finish, ``HeldPreparation`` for prepare_world. Nothing here sleeps: waits are
 ``threading.Event``/``Condition`` waits with a deadline.
 """
 from __future__ import annotations
 
 import math
 import threading
+import time
 from collections.abc import Callable
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from moea_planner_interfaces.action import ComputeParetoSet
 from moea_planner_interfaces.msg import ParetoSet
 from moea_planner_interfaces.srv import PlanParetoSet
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import Log
+from rclpy.action import ActionClient
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-from moea_planner.core import plan as core_plan
-from moea_planner.ros.node import PlannerNode, stop_executor
+from moea_planner.core import Planner, prepare_world
+from moea_planner.ros.node import PlannerNode, quiesce_executor
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -64,8 +70,9 @@ def wait_until(predicate: Callable[[], bool], timeout: float = TIMEOUT) -> bool:
 class Spinner:
     """Spin nodes on a MultiThreadedExecutor in a background thread until close()."""
 
-    def __init__(self, context, *nodes: Node, num_threads: int = 4):
+    def __init__(self, context, *nodes: Node, num_threads: int = 8):
         self.executor = MultiThreadedExecutor(num_threads=num_threads, context=context)
+        self._nodes, self._threads = nodes, num_threads
         for node in nodes:
             self.executor.add_node(node)
         self._stop = threading.Event()
@@ -77,9 +84,11 @@ class Spinner:
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self) -> None:
+        """Wait for every callback to return (still spinning), stop, shut the executor down."""
+        quiesce_executor(self.executor, self._nodes, self._threads)
         self._stop.set()
         self._thread.join()
-        stop_executor(self.executor)
+        self.executor.shutdown()
 
 
 class Recorder:
@@ -106,6 +115,7 @@ class Probe(Node):
     def __init__(self, context, planner: str = "planner"):
         super().__init__("probe", context=context)
         self.planner_name = planner
+        self.created = self.get_clock().now().nanoseconds
         self.pub_map = self.create_publisher(OccupancyGrid, "map", LATCHED)
         self.pub_obstacles = self.create_publisher(MarkerArray, "obstacles", 10)
         self.pub_start = self.create_publisher(PoseStamped, "start", 10)
@@ -118,24 +128,55 @@ class Probe(Node):
         self.create_subscription(Path, "plan", self.plans, LATCHED)
         self.create_subscription(MarkerArray, f"{planner}/markers", self.markers, LATCHED)
         self.logs = Recorder()   # every node's /rosout lines, the planner's earlier ones too
-        self.create_subscription(Log, "/rosout", self.logs,
+        self.rosout = self.create_subscription(Log, "/rosout", self.logs,
                                  QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                                             durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.plan_client = self.create_client(PlanParetoSet, f"{planner}/plan")
         self.get_plan_client = self.create_client(GetPlan, f"{planner}/get_plan")
+        self.action_client = ActionClient(self, ComputeParetoSet, f"{planner}/compute_pareto_set")
+        self.change_state_client = self.create_client(ChangeState, f"{planner}/change_state")
+        self.get_state_client = self.create_client(GetState, f"{planner}/get_state")
 
     def wait_connected(self) -> None:
-        """Block until the planner's subscriptions and services are matched."""
-        pubs = (self.pub_obstacles, self.pub_start, self.pub_initialpose, self.pub_goal)
+        """Block until the planner's subscriptions, services and action are matched."""
+        pubs = (self.pub_map, self.pub_obstacles, self.pub_start, self.pub_initialpose,
+                self.pub_goal)
         assert wait_until(lambda: all(p.get_subscription_count() > 0 for p in pubs)), \
             "planner subscriptions not discovered"
+        # The planner's /rosout publisher besides this node's own.
+        assert wait_until(lambda: self.rosout.get_publisher_count() >= 2), \
+            "the planner's /rosout not discovered"
         assert self.plan_client.wait_for_service(timeout_sec=TIMEOUT)
         assert self.get_plan_client.wait_for_service(timeout_sec=TIMEOUT)
+        assert self.action_client.wait_for_server(timeout_sec=TIMEOUT)
+
+    def transition(self, transition_id: int) -> bool:
+        """Ask the planner for a lifecycle transition (Transition.TRANSITION_*)."""
+        assert self.change_state_client.wait_for_service(timeout_sec=TIMEOUT)
+        response = self.call(self.change_state_client,
+                             ChangeState.Request(transition=Transition(id=transition_id)))
+        assert response is not None, "no answer to change_state"
+        return response.success
+
+    def state(self) -> str:
+        """The planner's lifecycle state label."""
+        assert self.get_state_client.wait_for_service(timeout_sec=TIMEOUT)
+        return self.call(self.get_state_client, GetState.Request()).current_state.label
+
+    def send_goal(self, goal, start=None, *, frame: str = "map", max_paths: int = 0,
+                  max_planning_time: float = 0.0, preference: str = "") -> "GoalRun":
+        """Send an action goal; the returned GoalRun records its feedback and result."""
+        return GoalRun(self.action_client, goal_request(
+            goal, start, frame=frame, max_paths=max_paths,
+            max_planning_time=max_planning_time, preference=preference))
 
     def log_lines(self, text: str) -> list[Log]:
-        """The planner's log lines received on /rosout so far that contain ``text``."""
+        """The planner's log lines received on /rosout so far that contain ``text``, logged
+        since this probe was made (an earlier test's planner had the same name)."""
+        since = self.created
         return [m for m in list(self.logs.messages)
-                if m.name == self.planner_name and text in m.msg]
+                if m.name == self.planner_name and text in m.msg
+                and m.stamp.sec * 1_000_000_000 + m.stamp.nanosec >= since]
 
     def wait_for_log(self, text: str, count: int = 1, timeout: float = TIMEOUT) -> list[Log]:
         """:meth:`log_lines` once ``count`` of them have arrived (fewer on timeout)."""
@@ -170,6 +211,53 @@ def pose(x: float, y: float, frame: str = "map", yaw: float = 0.0) -> PoseStampe
     msg.pose.position.x, msg.pose.position.y = float(x), float(y)
     msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
     return msg
+
+
+class GoalRun:
+    """One ComputeParetoSet goal: ``accepted`` / ``finished`` events, ``feedback`` (a
+    Recorder), ``result`` (the Result) and ``status`` once finished, ``handle``."""
+
+    def __init__(self, client: ActionClient, goal: ComputeParetoSet.Goal):
+        self.feedback = Recorder()
+        self.accepted, self.finished = threading.Event(), threading.Event()
+        self.handle = self.result = self.status = None
+        self.sent = time.monotonic()
+        self.finished_at = None
+        future = client.send_goal_async(goal, feedback_callback=lambda m: self.feedback(m.feedback))
+        future.add_done_callback(self._on_goal_response)
+
+    def _on_goal_response(self, future) -> None:
+        self.handle = future.result()
+        self.accepted.set()
+        if self.handle.accepted:
+            self.handle.get_result_async().add_done_callback(self._on_result)
+
+    def _on_result(self, future) -> None:
+        response = future.result()
+        self.result, self.status = response.result, response.status
+        self.finished_at = time.monotonic()
+        self.finished.set()
+
+    def wait(self, timeout: float = TIMEOUT) -> "GoalRun":
+        assert self.finished.wait(timeout), "the goal never finished"
+        return self
+
+    def cancel(self) -> float:
+        """Request cancellation; returns the time of the request (time.monotonic())."""
+        assert self.accepted.wait(TIMEOUT) and self.handle.accepted
+        t = time.monotonic()
+        self.handle.cancel_goal_async()
+        return t
+
+
+def goal_request(goal, start=None, *, frame: str = "map", max_paths: int = 0,
+                 max_planning_time: float = 0.0, preference: str = "") -> ComputeParetoSet.Goal:
+    request = ComputeParetoSet.Goal(use_start=start is not None, max_paths=max_paths,
+                                    max_planning_time=max_planning_time, preference=preference)
+    request.goal = pose(*goal, frame=frame)
+    if start is not None:
+        request.start = pose(*start, frame=frame)
+    return request
 
 
 def plan_request(goal, start=None, *, frame: str = "map", max_paths: int = 0,
@@ -238,26 +326,58 @@ def blocked_samples(points: np.ndarray, grid: np.ndarray, *, eps: float = 1e-6,
 
 
 class HeldPlanner:
-    """A ``planner=`` stand-in whose plans end when the test says so.
+    """A ``planner=`` stand-in whose runs wait until the test says so.
 
-    Each call records its goal in ``goals`` (a Recorder of (x, y) tuples), then waits until
-    its plan is cancelled (``should_cancel``: preempted, or the node shuts down) or
-    ``release`` is set, and then runs the real plan(), which returns at once as cancelled if
-    it was. Once ``release`` is set, calls run straight through.
+    Each run records its goal in ``goals`` (a Recorder of (x, y) tuples) and its warm-start
+    paths in ``initial``; its first step waits until the run's termination fires (cancel,
+    deadline: preempted, or the node shuts down) or ``release`` is set, then the real
+    Planner goes on (stopping at once if it was cancelled). Once ``release`` is set, runs go
+    straight through.
     """
 
     def __init__(self) -> None:
         self.goals = Recorder()
+        self.initial: list = []
         self.release = threading.Event()
 
-    def __call__(self, world, start, goal, config, *, should_cancel, **kwargs):
+    def __call__(self, world, start, goal, config, **kwargs):
         self.goals(tuple(float(v) for v in goal))
-        while not self.release.wait(0.01) and not should_cancel():
+        self.initial.append(kwargs.get("initial_paths"))
+        return _Held(Planner(world, start, goal, config, **kwargs), self.release)
+
+
+class _Held:
+    def __init__(self, planner: Planner, release: threading.Event):
+        self._planner, self._release = planner, release
+
+    def step(self) -> None:
+        while not self._release.wait(0.005) and self._planner.has_next():
             pass
-        return core_plan(world, start, goal, config, should_cancel=should_cancel, **kwargs)
+        self._planner.step()
+
+    def __getattr__(self, name):
+        return getattr(self._planner, name)
 
 
-def make_planner(context, planner=None, **params) -> PlannerNode:
-    """A PlannerNode with FAST settings updated by ``params``; ``planner`` replaces plan()."""
+class HeldPreparation:
+    """A ``prepare=`` stand-in: holds the map preparation, polling its checkpoint, until
+    ``release`` is set; then runs the real prepare_world. ``started`` is set once holding."""
+
+    def __init__(self) -> None:
+        self.started = threading.Event()
+        self.release = threading.Event()
+
+    def __call__(self, world, config, *, checkpoint):
+        self.started.set()
+        while not self.release.wait(0.002):
+            checkpoint()
+        return prepare_world(world, config, checkpoint=checkpoint)
+
+
+def make_planner(context, planner=None, prepare=None, **params) -> PlannerNode:
+    """A PlannerNode with FAST settings updated by ``params``; ``planner`` replaces the core's
+    Planner, ``prepare`` its prepare_world."""
     extra = {} if planner is None else {"planner": planner}
+    if prepare is not None:
+        extra["prepare"] = prepare
     return PlannerNode(context=context, parameter_overrides=overrides(**params), **extra)

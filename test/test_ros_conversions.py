@@ -13,7 +13,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from moea_planner.core import (ConfigError, EndpointInvalidError, GoalOccupiedError,
                                GoalOutsideError, InvalidMapError, NoValidPathError, PlanResult,
                                StartOccupiedError, StartOutsideError)
-from moea_planner.ros.conversions import (InputError, MarkerObstacles, NoMapError, PlanCancelled,
+from moea_planner.ros.conversions import (InputError, MarkerObstacles, NodeInactive, NoMapError,
+                                          PlanCancelled,
                                           PlanTimeout, error_code, grid_from_msg, marker_polygons,
                                           limit_paths, markers_msg, pareto_set_msg, path_msg,
                                           pose_xy,
@@ -119,7 +120,8 @@ def test_marker_store_add_delete_deleteall_by_namespace():
     (StartOccupiedError((1, 2)), Codes.START_OCCUPIED),
     (GoalOccupiedError((1, 2)), Codes.GOAL_OCCUPIED),
     (NoValidPathError("x"), Codes.NO_VALID_PATH), (PlanTimeout("x"), Codes.TIMEOUT),
-    (PlanCancelled("x"), Codes.CANCELLED), (RuntimeError("boom"), Codes.UNKNOWN),
+    (PlanCancelled("x"), Codes.CANCELLED), (NodeInactive("x"), Codes.INACTIVE),
+    (RuntimeError("boom"), Codes.UNKNOWN),
 ])
 def test_every_error_maps_to_its_code_with_the_message(exc, code):
     got, text = error_code(exc)
@@ -176,23 +178,58 @@ def test_path_and_duration_helpers():
     assert (to_duration(2.5e-9).sec, to_duration(2.5e-9).nanosec) == (0, 2)
 
 
-def test_fast_pose_builder_gives_the_same_messages_as_the_public_api():
-    """path_msg fills rosidl's slots directly; the result must equal, serialise like and
-    behave like a PoseStamped built through the constructors and setters."""
+def test_path_poses_are_built_through_the_public_api():
+    """path_msg's poses equal (and serialise like) messages built with the constructors;
+    every pose shares the header; setters still work on them."""
+    from geometry_msgs.msg import Pose, PoseStamped, Quaternion
     from rclpy.serialization import serialize_message
 
-    from moea_planner.ros import conversions
-
-    assert conversions._FAST_POSES, "rosidl slot layout changed: path_msg fell back to the slow builder"
     header = Header(frame_id="map")
-    values = (header, 1.25, -3.5, math.sin(0.3), math.cos(0.3))
-    fast = conversions._pose_stamped_fast(*values)
-    checked = conversions._pose_stamped_checked(*values)
-    assert fast == checked
-    assert serialize_message(fast) == serialize_message(checked)
-    assert fast.pose.position.z == 0.0 and fast.pose.orientation.x == 0.0
-    fast.pose.position.x = 2.0              # setters still work on a fast-built message
-    assert fast.pose.position.x == 2.0 and fast != checked
     path = path_msg(np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 3.0]]), header)
     assert all(p.header is header for p in path.poses)
     assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == [(0, 0), (1, 1), (1, 3)]
+    yaw = math.atan2(1.0, 1.0)
+    expected = PoseStamped(header=header, pose=Pose(
+        position=Point(x=0.0, y=0.0),
+        orientation=Quaternion(z=math.sin(yaw / 2), w=math.cos(yaw / 2))))
+    assert path.poses[0] == expected
+    assert serialize_message(path.poses[0]) == serialize_message(expected)
+    path.poses[0].pose.position.x = 2.0
+    assert path.poses[0] != expected
+
+
+def test_action_result_has_the_service_error_codes():
+    from moea_planner_interfaces.action import ComputeParetoSet
+
+    from moea_planner.ros.conversions import ERROR_NAMES
+
+    assert ERROR_NAMES[Codes.INACTIVE] == "INACTIVE" and len(ERROR_NAMES) == 12
+    for code, name in ERROR_NAMES.items():
+        assert getattr(ComputeParetoSet.Result, name) == code == getattr(Codes, name)
+
+
+def test_smoothness_is_radians_on_messages():
+    """REP-103: ParetoPath.smoothness and the feedback's best_smoothness are radians (the
+    core reports degrees)."""
+    from moea_planner.core import Progress
+    from moea_planner.ros.conversions import feedback_msg
+
+    msg = pareto_set_msg(_result(), Header(frame_id="map"))
+    assert [p.smoothness for p in msg.paths] == pytest.approx(
+        [math.radians(v) for v in (0.0, 5.0, 10.0, 15.0, 20.0)])
+    fb = feedback_msg(Progress(3, 12, np.array([10.5, -0.25, 90.0]), 0.5), 1.25)
+    assert (fb.generation, fb.set_size, fb.best_length, fb.best_safety) == (3, 12, 10.5, -0.25)
+    assert fb.best_smoothness == pytest.approx(math.pi / 2)
+    assert (fb.elapsed.sec, fb.elapsed.nanosec) == (1, 250_000_000)
+
+
+def test_preference_and_budget_checks_name_the_value():
+    from moea_planner.ros.conversions import check_budget, check_preference
+
+    assert check_preference("") == ""
+    with pytest.raises(InputError, match="preference 'knee' is not supported"):
+        check_preference("knee")
+    assert check_budget(0.5) == 0.5
+    for bad in (-1.0, math.nan, math.inf):
+        with pytest.raises(InputError, match="max_planning_time"):
+            check_budget(bad)

@@ -55,6 +55,21 @@ def test_documented_topic_pub_and_service_call_work(ros_graph):
     assert tuple(xy[0]) == (1.0, 1.0) and tuple(xy[-1]) == (9.0, 9.0)
 
 
+def test_documented_action_goal_plans_with_feedback(ros_graph):
+    from action_msgs.msg import GoalStatus
+    from moea_planner_interfaces.action import ComputeParetoSet
+
+    from ros_support import GoalRun
+
+    planner, probe = ros_graph(workspace=[0.0, 0.0, 10.0, 10.0], feedback_period=0.0)
+    goal = _fill(ComputeParetoSet.Goal(), _command(
+        r"ros2 action send_goal --feedback /planner/compute_pareto_set "
+        r"moea_planner_interfaces/action/ComputeParetoSet"))
+    run = GoalRun(probe.action_client, goal).wait()
+    assert run.status == GoalStatus.STATUS_SUCCEEDED, run.result.error_msg
+    assert 1 <= len(run.result.pareto_set.paths) <= 5 and run.feedback.messages
+
+
 def test_parameter_table_lists_every_parameter_with_its_default():
     rows = dict(re.findall(r"^\| `([a-z_.]+)` \| [^|]+ \| ([^|]+) \|", DOC, re.MULTILINE))
     assert set(rows) >= {spec.name for spec in PARAMETERS}

@@ -88,3 +88,37 @@ def test_planner_node_subprocess_serves_plan_and_exits_on_sigint(ament_prefix_pa
             output, _ = proc.communicate()
     assert proc.returncode == 0, output
     assert "plan 1 (service): " in output and "Traceback" not in output, output
+
+
+#: Import name -> package.xml key, for the modules that are not ROS packages themselves.
+ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "shapely": "python3-shapely",
+               "yaml": "python3-yaml", "matplotlib": "python3-matplotlib", "PIL": "python3-pil"}
+#: What rclpy's sub-packages import at run time (their own messages).
+IMPLIED = {"rclpy.action": {"action_msgs"}, "rclpy.lifecycle": {"lifecycle_msgs"}}
+
+
+def test_package_xml_declares_every_runtime_import():
+    """Issue 20 item 7: every module moea_planner/ imports (besides the standard library and
+    itself) is an exec_depend of package.xml, under its rosdep key."""
+    import ast
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    declared = set(re.findall(r"<exec_depend>([^<]+)</exec_depend>",
+                              (root / "package.xml").read_text()))
+    needed = set()
+    for source in (root / "moea_planner").rglob("*.py"):
+        for node in ast.walk(ast.parse(source.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0
+                     and node.module else [])
+            for name in names:
+                top = name.split(".")[0]
+                if top in sys.stdlib_module_names or top in ("moea_planner", "__future__"):
+                    continue
+                needed.add(ROSDEP_KEYS.get(top, top))
+                for prefix, implied in IMPLIED.items():
+                    if name == prefix or name.startswith(prefix + "."):
+                        needed |= implied
+    assert needed - declared == set(), f"package.xml lacks {sorted(needed - declared)}"
+    assert "moocore" not in declared and "python3-moocore" not in declared

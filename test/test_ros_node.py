@@ -18,7 +18,7 @@ from rcl_interfaces.msg import Log
 from rclpy.parameter import Parameter
 from visualization_msgs.msg import Marker, MarkerArray
 
-from moea_planner.core import evaluate_path, plan
+from moea_planner.core import Planner, evaluate_path
 from moea_planner.core.occupancy import grid_world
 from ros_support import (ORIGIN, RESOLUTION, TIMEOUT, HeldPlanner, blocked_samples, grid_msg,
                          plan_request, pose, poses_xy, wait_until, wall_grid)
@@ -58,7 +58,8 @@ def test_topics_map_start_goal_publish_every_output(ros_graph):
         np.testing.assert_allclose(xy[0], START)
         np.testing.assert_allclose(xy[-1], GOAL)
         assert len(blocked_samples(xy, grid)) == 0, f"path crosses an obstacle: {xy}"
-        np.testing.assert_allclose(evaluate_path(world, xy),
+        length, safety, smoothness_deg = evaluate_path(world, xy)   # the core's degrees
+        np.testing.assert_allclose([length, safety, math.radians(smoothness_deg)],
                                    [item.length, item.safety, item.smoothness], atol=1e-6)
         last = item.path.poses[-1].pose.orientation
         assert math.isclose(2 * math.atan2(last.z, last.w), math.pi / 2, abs_tol=1e-9)
@@ -197,11 +198,11 @@ def test_set_parameters_rejects_with_reason_and_applies_to_next_plan(ros_graph):
     """(e) operators.safety = 1.5 rejected with a reason; 0.2 accepted and used next."""
     seen = []
 
-    def recording_plan(world, start, goal, config, **kwargs):
+    def recording_planner(world, start, goal, config, **kwargs):
         seen.append(config)
-        return plan(world, start, goal, config, **kwargs)
+        return Planner(world, start, goal, config, **kwargs)
 
-    planner, probe = ros_graph(recording_plan, workspace=[0.0, 0.0, 10.0, 10.0])
+    planner, probe = ros_graph(recording_planner, workspace=[0.0, 0.0, 10.0, 10.0])
     from rclpy.parameter_client import AsyncParameterClient
 
     client = AsyncParameterClient(probe, "planner")
@@ -287,7 +288,7 @@ def test_request_is_answered_even_if_the_plan_ignores_cancel(ros_graph):
     def stuck_plan(*args, **kwargs):
         entered.set()
         release.wait(TIMEOUT)
-        return plan(*args, **kwargs)
+        return Planner(*args, **kwargs)
 
     planner, probe = ros_graph(stuck_plan, workspace=[0.0, 0.0, 10.0, 10.0])
     from ros_support import plan_request
@@ -405,12 +406,15 @@ def test_unexpected_exception_in_a_service_callback_is_answered(ros_graph):
     ~/plan, an empty path for ~/get_plan); the node keeps serving."""
     broken = [2]   # the first two plans claim a best path that does not exist
 
-    def bad_best_index(world, start, goal, config, **kwargs):
-        result = plan(world, start, goal, config, **kwargs)
-        if broken[0]:
-            broken[0] -= 1
-            result = dataclasses.replace(result, best_index=len(result.paths))
-        return result
+    class BadBestIndex(Planner):
+        def result(self):
+            result = super().result()
+            if broken[0]:
+                broken[0] -= 1
+                result = dataclasses.replace(result, best_index=len(result.paths))
+            return result
+
+    bad_best_index = BadBestIndex
 
     _, probe = ros_graph(bad_best_index, workspace=[0.0, 0.0, 10.0, 10.0])
     failed = probe.plan((9.0, 9.0), (1.0, 1.0))
@@ -443,3 +447,24 @@ def test_grid_with_a_value_outside_the_occupancy_range_keeps_the_good_map(ros_gr
     assert response.error_code == Codes.NONE, response.error_msg
     for item in response.pareto_set.paths:
         assert len(blocked_samples(poses_xy(item.path), wall_grid())) == 0
+
+
+def test_bad_requests_are_answered_at_once_while_a_plan_runs(ros_graph):
+    """Issue 20: five concurrent requests during a long plan: the bad ones are answered at
+    once (they no longer queue behind the plan); the good ones in order when it ends."""
+    held = HeldPlanner()
+    _, probe = ros_graph(held, workspace=[0.0, 0.0, 10.0, 10.0])
+    running = probe.call_async(probe.plan_client, plan_request((9.0, 9.0), (1.0, 1.0)))
+    assert held.goals.wait_for(1)
+    good = probe.call_async(probe.plan_client, plan_request((8.0, 9.0), (1.0, 1.0)))
+    bad = [probe.call_async(probe.plan_client, request) for request in (
+        plan_request((9.0, 9.0), (1.0, 1.0), frame="odom"),
+        plan_request((math.nan, 9.0), (1.0, 1.0)),
+        plan_request((9.0, 9.0), (1.0, 1.0), max_planning_time=-1.0))]
+    for done, future in bad:
+        assert done.wait(TIMEOUT) and future.result().error_code == Codes.INVALID_REQUEST
+    assert not running[0].is_set() and not good[0].is_set(), "the held plan did not hold"
+    held.release.set()
+    for done, future in (running, good):
+        assert done.wait(TIMEOUT) and future.result().error_code == Codes.NONE
+    assert held.goals.messages == [(9.0, 9.0), (8.0, 9.0)]

@@ -1,15 +1,20 @@
 """ROS messages <-> planning core: the only module where both meet.
 
 Inputs: poses (``geometry_msgs``), ``nav_msgs/OccupancyGrid`` and ``visualization_msgs``
-markers become NumPy points, a :class:`GridData` snapshot and Shapely polygons. Outputs:
-a :class:`~moea_planner.core.PlanResult` becomes ``nav_msgs/Path``, ``ParetoSet`` and an
-RViz ``MarkerArray``. :func:`error_code` maps every error the core (or this module) raises to
-a ``PlanParetoSet`` error code, in one place (STYLE.md §4, after nav2's planner_server).
+markers become NumPy points, a :class:`GridData` snapshot and Shapely polygons; a request's
+``preference`` string is checked by :func:`check_preference`, the one place that knows the
+preference grammar. Outputs: a :class:`~moea_planner.core.PlanResult` becomes
+``nav_msgs/Path``, ``ParetoSet`` and an RViz ``MarkerArray``, a
+:class:`~moea_planner.core.Progress` the action's feedback. :func:`error_code` maps every
+error the core (or this module) raises to an error code (the same constants in
+``PlanParetoSet.Response`` and ``ComputeParetoSet.Result``), in one place (STYLE.md §4, after
+nav2's planner_server).
 
 Everything here is a pure function of its arguments (no node, no rclpy entity), so the
 worker thread may call the input-side helpers and tests can call all of them directly.
-Units are those of the map: metres for ROS maps (REP-103), angles in radians unless a name
-says degrees.
+Units on every ROS message are SI (REP-103): metres and radians. The core reports smoothness
+in degrees; the messages carry radians (:func:`pareto_set_msg`, :func:`feedback_msg`).
+Messages are built through the generated classes' public constructors and setters.
 """
 from __future__ import annotations
 
@@ -19,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+from geometry_msgs.msg import Pose, PoseStamped, Quaternion
+from moea_planner_interfaces.action import ComputeParetoSet
 from moea_planner_interfaces.msg import ParetoPath, ParetoSet
 from moea_planner_interfaces.srv import PlanParetoSet
 from nav_msgs.msg import OccupancyGrid, Path
@@ -29,7 +35,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core import (ConfigError, EndpointInvalidError, GoalOccupiedError, GoalOutsideError,
                     InvalidMapError, NoValidPathError, OBJECTIVE_NAMES, PlannerError, PlanResult,
-                    StartOccupiedError, StartOutsideError)
+                    Progress, StartOccupiedError, StartOutsideError)
 
 Codes = PlanParetoSet.Response
 
@@ -50,11 +56,15 @@ class NoMapError(PlannerError):
 
 
 class PlanCancelled(PlannerError):
-    """The plan was cancelled (node shutting down) before it finished."""
+    """The plan was cancelled (by its client, a preempting goal, or the node shutting down)."""
 
 
 class PlanTimeout(PlannerError):
-    """The time budget ran out before the first generation of the MOEA completed."""
+    """The time budget ran out before a first path was found."""
+
+
+class NodeInactive(PlannerError):
+    """The managed node is not active (unconfigured or inactive): it serves no plans."""
 
 
 # --------------------------------------------------------------------------- error codes
@@ -71,17 +81,20 @@ _ERROR_CODES = (  # checked in order: subclasses before their bases
     (NoValidPathError, Codes.NO_VALID_PATH, "no valid path"),
     (PlanTimeout, Codes.TIMEOUT, "timeout"),
     (PlanCancelled, Codes.CANCELLED, "cancelled"),
+    (NodeInactive, Codes.INACTIVE, "inactive"),
 )
 
-#: error code -> constant name, for logs.
+#: error code -> constant name, for logs. ComputeParetoSet.Result defines the same constants
+#: (test_ros_conversions checks that they agree).
 ERROR_NAMES = {getattr(Codes, name): name for name in
                ("NONE", "UNKNOWN", "NO_MAP", "START_OUTSIDE_MAP", "GOAL_OUTSIDE_MAP",
                 "START_OCCUPIED", "GOAL_OCCUPIED", "NO_VALID_PATH", "TIMEOUT", "CANCELLED",
-                "INVALID_REQUEST")}
+                "INVALID_REQUEST", "INACTIVE")}
 
 
 def error_code(exc: BaseException) -> tuple[int, str]:
-    """The ``PlanParetoSet`` error code and message for an error raised while planning.
+    """The error code and message for an error raised while planning (the values of
+    ``PlanParetoSet.Response`` and ``ComputeParetoSet.Result``).
 
     Anything unexpected maps to UNKNOWN with the exception's type and text, never a traceback.
     """
@@ -92,6 +105,27 @@ def error_code(exc: BaseException) -> tuple[int, str]:
 
 
 # --------------------------------------------------------------------------- inputs
+#: The preferences a request may name. Only "" (none: the best compromise) until the
+#: preference grammar (knee, shortest, safest, ...) lands; it will be parsed here.
+PREFERENCES = ("",)
+
+
+def check_preference(preference: str) -> str:
+    """Validate a request's ``preference``; returns it. InputError naming it otherwise."""
+    if preference not in PREFERENCES:
+        raise InputError(f"preference {preference!r} is not supported: only '' (no preference, "
+                         "the best compromise) is accepted for now")
+    return preference
+
+
+def check_budget(seconds: float) -> float:
+    """Validate a request's ``max_planning_time`` (s); InputError naming a bad value."""
+    if not (math.isfinite(seconds) and seconds >= 0):
+        raise InputError(f"max_planning_time must be a finite number of seconds >= 0, "
+                         f"got {seconds}")
+    return float(seconds)
+
+
 def check_frame(header: Header, frame_id: str, what: str) -> None:
     """Raise InputError unless ``header.frame_id`` is ``frame_id`` (the node does no TF)."""
     if header.frame_id != frame_id:
@@ -283,8 +317,8 @@ def path_msg(points: np.ndarray, header: Header, goal_yaw: float | None = None) 
     has ``goal_yaw`` (radians) if given, else the heading of the last segment. Every pose
     shares ``header``.
 
-    A Pareto set has ~10^4 poses and building them is the node's main cost, so the poses
-    are made by :func:`_pose_stamped` (see there).
+    Built with the generated classes' setters (about 8 µs per pose; a Pareto set has up to
+    ~10^4 poses, so up to ~0.1 s, measured by benchmarks/bench_node.py against the plan).
     """
     points = np.asarray(points, dtype=float)
     steps = np.diff(points, axis=0)
@@ -299,45 +333,14 @@ def path_msg(points: np.ndarray, header: Header, goal_yaw: float | None = None) 
     return msg
 
 
-def _pose_stamped_checked(header: Header, x: float, y: float, qz: float, qw: float) -> PoseStamped:
-    """A PoseStamped at (x, y, 0) with orientation (0, 0, qz, qw), through the public API."""
+def _pose_stamped(header: Header, x: float, y: float, qz: float, qw: float) -> PoseStamped:
+    """A PoseStamped at (x, y, 0) with orientation (0, 0, qz, qw)."""
     stamped = PoseStamped()
     stamped.header = header
     pose = stamped.pose
     pose.position.x, pose.position.y = x, y
     pose.orientation.z, pose.orientation.w = qz, qw
     return stamped
-
-
-#: rosidl_generator_py stores every field ``f`` of a message in the slot ``_f`` (plus
-#: ``_check_fields``); the generated constructors build and discard a default sub-message per
-#: field and the setters type-check every value, ~9 µs per PoseStamped. Filling the slots of
-#: objects made with ``object.__new__`` gives equal messages in ~1.2 µs (the values are Python
-#: floats already). Used only when the installed classes have exactly that layout (test_ros_
-#: conversions checks that both builders give equal messages).
-_SLOTS = {PoseStamped: ("_header", "_pose"), Pose: ("_position", "_orientation"),
-          Point: ("_x", "_y", "_z"), Quaternion: ("_x", "_y", "_z", "_w")}
-_FAST_POSES = all(set(slots) | {"_check_fields"} == set(getattr(cls, "__slots__", ()))
-                  for cls, slots in _SLOTS.items())
-_CHECK_FIELDS = Point()._check_fields if _FAST_POSES else None
-
-
-def _pose_stamped_fast(header: Header, x: float, y: float, qz: float, qw: float) -> PoseStamped:
-    """Same message as :func:`_pose_stamped_checked`, built by filling the slots directly."""
-    new = object.__new__
-    position = new(Point)
-    position._x, position._y, position._z, position._check_fields = x, y, 0.0, _CHECK_FIELDS
-    orientation = new(Quaternion)
-    (orientation._x, orientation._y, orientation._z, orientation._w,
-     orientation._check_fields) = 0.0, 0.0, qz, qw, _CHECK_FIELDS
-    pose = new(Pose)
-    pose._position, pose._orientation, pose._check_fields = position, orientation, _CHECK_FIELDS
-    stamped = new(PoseStamped)
-    stamped._header, stamped._pose, stamped._check_fields = header, pose, _CHECK_FIELDS
-    return stamped
-
-
-_pose_stamped = _pose_stamped_fast if _FAST_POSES else _pose_stamped_checked
 
 
 def select_paths(n: int, best_index: int, max_paths: int) -> list[int]:
@@ -356,7 +359,7 @@ def select_paths(n: int, best_index: int, max_paths: int) -> list[int]:
 def pareto_set_msg(result: PlanResult, header: Header, *,
                    goal_yaw: float | None = None) -> ParetoSet:
     """A ParetoSet message of the whole ``result``, paths sorted by (length, safety,
-    smoothness)."""
+    smoothness); smoothness in radians (the core's is in degrees)."""
     order = np.lexsort(np.asarray(result.objectives).T[::-1]).tolist()
     msg = ParetoSet(header=header, best_index=order.index(result.best_index),
                     generations=int(result.generations),
@@ -364,9 +367,20 @@ def pareto_set_msg(result: PlanResult, header: Header, *,
     for k in order:
         item = ParetoPath()
         item.path = path_msg(result.paths[k], header, goal_yaw)
-        item.length, item.safety, item.smoothness = (float(v) for v in result.objectives[k])
+        length, safety, smoothness = (float(v) for v in result.objectives[k])
+        item.length, item.safety, item.smoothness = length, safety, math.radians(smoothness)
         msg.paths.append(item)
     return msg
+
+
+def feedback_msg(progress: Progress, elapsed_s: float) -> ComputeParetoSet.Feedback:
+    """The action's feedback after a generation: ``elapsed_s`` since the goal arrived;
+    best objective values in SI units (smoothness in radians)."""
+    length, safety, smoothness = (float(v) for v in progress.best)
+    return ComputeParetoSet.Feedback(
+        generation=int(progress.generation), elapsed=to_duration(elapsed_s),
+        set_size=int(progress.repository_size), best_length=length, best_safety=safety,
+        best_smoothness=math.radians(smoothness))
 
 
 def limit_paths(pareto_set: ParetoSet, max_paths: int) -> ParetoSet:

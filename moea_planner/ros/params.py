@@ -9,15 +9,16 @@ rejecting invalid updates with a reason and swapping the snapshot after accepted
 plan copies the snapshot when it is queued, so a change applies from the next plan.
 
 The node is a managed (lifecycle) node: its constructor declares the ``startup`` parameters
-(``autostart``), and the first ``configure`` transition builds the gate, which declares the
-rest and validates every value; a later ``configure`` (after ``cleanup``) validates again.
+(``autostart``), and the first successful ``configure`` transition builds the gate, which
+declares the rest and validates every value (a bad one fails the transition, naming it); a
+later ``configure`` (after ``cleanup``) keeps the gate, whose values every change validated.
 """
 from __future__ import annotations
 
 import math
 import re
 import threading
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -283,11 +284,12 @@ class ParameterGate:
     Construction declares every parameter not declared yet (overrides from
     ``--ros-args``/``parameter_overrides`` apply), validates the values (ConfigError naming
     the first invalid one), then registers the on-set (validate) and post-set (swap the
-    snapshot) callbacks.
+    snapshot) callbacks; ``on_apply(settings)`` is called after each accepted change.
     """
 
-    def __init__(self, node: Node):
+    def __init__(self, node: Node, on_apply: Callable[[NodeSettings], None] | None = None):
         values = {spec.name: declare(node, spec) for spec in PARAMETERS}
+        self._on_apply = on_apply
         self._lock = threading.Lock()
         self._values = values
         self._settings = settings_from_values(self._values)
@@ -317,3 +319,5 @@ class ParameterGate:
         settings = settings_from_values(values)
         with self._lock:
             self._values, self._settings = values, settings
+        if self._on_apply is not None:
+            self._on_apply(settings)

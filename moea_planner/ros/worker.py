@@ -1,26 +1,42 @@
-"""The MOEA worker thread: runs ``plan()`` off the executor and never touches rclpy.
+"""The planner's worker thread: one job queue, the map preparation and the MOEA; no rclpy.
 
-The node queues :class:`PlanJob` objects (start, goal, a snapshot of the map inputs and of
-the settings). One daemon thread runs them in order; ``plan()``'s ``should_cancel`` hook
-polls the job's cancel flag before every generation and operator stage, so cancelling stops
-a run within one operator stage. A job queued with ``preemptible=True`` (a plan started by a
-goal topic) cancels the running and the waiting preemptible jobs; service jobs are never
-preempted, only cancelled by :meth:`PlannerWorker.stop`.
+One daemon thread does all the planning work, in this order of priority:
 
-Every finished job (result, error or cancellation) is put on ``finished`` and ``notify()`` is
-called — the node passes a guard condition's ``trigger`` (rcl allows triggering from any
-thread; STYLE.md §6), and its callback, on the executor, publishes and logs. A job's
-``done`` event wakes a waiting service callback. Progress reports (if the job asks for them)
-take the same way.
+1. **A new map** (:meth:`PlannerWorker.set_map`: the latest grid/marker snapshot and the
+   settings it is read with; a newer one replaces one not yet applied; after applying one,
+   a waiting job goes before the next map, so a stream of changes cannot starve the queue). The worker builds the
+   :class:`~moea_planner.core.World` and prepares it (``prepare_world``: the seeding's
+   visibility graph, the boundary tiles, the safety grid), so the first plan on a map is as
+   fast as the later ones (issue 18). A newer map interrupts a preparation under way.
+2. **Plan jobs** (:meth:`PlannerWorker.submit`), first come first served, each run as a
+   :class:`~moea_planner.core.Planner` stepped one generation at a time. A job that arrives
+   while a map is being prepared waits for it, unless it has a time budget: then the
+   preparation yields to it at its next checkpoint (the job's own seeding computes what it
+   needs, within its budget) and resumes when the queue is empty. A budget counts from the
+   job's arrival (``PlanJob.received``), so time spent waiting is part of it.
+3. Otherwise, finishing an interrupted preparation.
 
-Worlds are cached per input snapshot (grid + marker versions and the map parameters), so
-only the first plan after a map change pays for the OccupancyGrid -> polygons conversion.
+Stopping: a job's termination is its generations, its deadline (arrival + budget) and its
+cancel flag, checked between generations, between operator stages and inside the seeding
+(the core's Planner). A job queued in a preemption ``lane`` ("topic", "action") cancels the
+running and the waiting jobs of its lane; service jobs (lane None) are never preempted.
+:meth:`cancel_all` (the node's deactivation) and :meth:`stop` (shutdown) end every job.
+
+Everything the worker reports goes on one queue, :attr:`PlannerWorker.events`
+(:class:`JobProgress`, :class:`JobFinished`, :class:`MapReady`, :class:`MapFailed`), and
+``notify()`` is called after each put: the node passes a guard condition's ``trigger`` (rcl
+allows triggering from any thread; STYLE.md §6) and handles the events on its executor. A
+job's waiter (a service or action callback) blocks on :meth:`PlanJob.wait`, which the worker
+ends by :meth:`PlanJob.finish`, never through the executor, so a waiting callback cannot
+deadlock on a busy executor.
 """
 from __future__ import annotations
 
 import itertools
+import math
 import queue
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,19 +44,23 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import box
 
-from ..core import PlanResult, Progress, World, plan
+from ..core import Planner, PlanResult, Progress, World, prepare_world
 from ..core.occupancy import grid_world
-from ..core.result import STOP_CANCELLED
+from ..core.result import STOP_CANCELLED, STOP_TIME_BUDGET
+from ..core.termination import (AnyOf, Cancellation, Interrupted, MaxGenerations,
+                                Termination)
 from .conversions import GridData, NoMapError, PlanCancelled, PlanTimeout
 from .params import NodeSettings
 
+#: The clock of arrivals and deadlines (seconds).
+clock = time.monotonic
+
 _job_ids = itertools.count(1)
-_finish_lock = threading.Lock()
 
 
 @dataclass(frozen=True)
 class MapInputs:
-    """What the World is built from, frozen when a job is queued.
+    """What the World is built from.
 
     Attributes:
         grid: the latest OccupancyGrid, or None. grid_version: bumps on every new grid.
@@ -52,54 +72,165 @@ class MapInputs:
     polygons: tuple = ()
     markers_version: int = 0
 
+    @property
+    def version(self) -> tuple[int, int]:
+        return self.grid_version, self.markers_version
+
 
 @dataclass(eq=False)
 class PlanJob:
-    """One planning request and, once ``done`` is set, its outcome.
+    """One planning request and, once :attr:`done`, its outcome.
 
     Attributes:
         start, goal: (2,) float64, metres. goal_yaw: radians, for the last pose of each path.
-        inputs: map snapshot. settings: parameter snapshot (applies to this plan only).
+        settings: parameter snapshot (applies to this plan only).
+        origin: "topic", "replan", "service", "get_plan" or "action" (for logs).
+        lane: preemption lane ("topic", "action") or None (never preempted).
         max_planning_time: seconds, overrides the parameter if > 0.
-        max_paths: paths to return to a ``~/plan`` client (0 = all); the worker ignores it.
-        origin: "topic", "service" or "get_plan" (for logs). preemptible: topic-started.
-        report_progress: post a Progress after every generation (debug logging).
-        result / error: exactly one is set when ``done`` is set.
+        max_paths: paths to return to the client (0 = all); the worker ignores it.
+        initial_paths: warm start, paths of an earlier plan ((N, 2) arrays).
+        report_progress: post a JobProgress after every generation.
+        received: arrival time (:data:`clock`); the budget counts from here.
+        result / error: exactly one is set once ``done`` is set.
+        reply: the node's handle of the requester (an action goal handle); never used here.
     """
 
     start: np.ndarray
     goal: np.ndarray
     goal_yaw: float
-    inputs: MapInputs
     settings: NodeSettings
     origin: str
+    lane: str | None = None
     max_planning_time: float = 0.0
     max_paths: int = 0
-    preemptible: bool = False
+    initial_paths: tuple = ()
     report_progress: bool = False
+    received: float = field(default_factory=clock)
     job_id: int = field(default_factory=lambda: next(_job_ids))
-    cancel: threading.Event = field(default_factory=threading.Event)
-    done: threading.Event = field(default_factory=threading.Event)
     result: PlanResult | None = None
     error: BaseException | None = None
-    cancel_reason: str = "cancelled (the planner is shutting down)"
+    reply: object = None
+    cancel: threading.Event = field(default_factory=threading.Event)
+    done: threading.Event = field(default_factory=threading.Event)
+    cancel_requested_at: float | None = None
+    map_seq: int = 0
+    _cancel_reason: tuple = (PlanCancelled, "cancelled")
+    _cv: threading.Condition = field(default_factory=threading.Condition)
+    _memo: dict = field(default_factory=dict)
 
     @classmethod
     def rejected(cls, origin: str, settings: NodeSettings, error: BaseException) -> "PlanJob":
-        """A job that failed before it could be queued (bad request); already done."""
-        job = cls(np.zeros(2), np.zeros(2), 0.0, MapInputs(), settings, origin)
+        """A request that cannot be planned (bad input, inactive node); already done."""
+        job = cls(np.zeros(2), np.zeros(2), 0.0, settings, origin)
         job.finish(error=error)
         return job
+
+    @property
+    def budget(self) -> float:
+        """Seconds from arrival to the deadline; 0 = none (generations only)."""
+        return self.max_planning_time or self.settings.config.max_planning_time
+
+    @property
+    def deadline(self) -> float:
+        """:data:`clock` time at which the budget ends (inf without a budget)."""
+        return self.received + self.budget if self.budget > 0 else math.inf
 
     def finish(self, result: PlanResult | None = None,
                error: BaseException | None = None) -> bool:
         """Record the outcome and set ``done``; False (and no change) if already done."""
-        with _finish_lock:
+        with self._cv:
             if self.done.is_set():
                 return False
             self.result, self.error = result, error
             self.done.set()
+            self._cv.notify_all()
             return True
+
+    def request_cancel(self, reason: str, kind: type = PlanCancelled) -> None:
+        """Ask the run to stop; its outcome will be ``kind("plan N was <reason> ...")``."""
+        with self._cv:
+            if self.cancel.is_set() or self.done.is_set():
+                return
+            self._cancel_reason = (kind, reason)
+            self.cancel_requested_at = clock()
+            self.cancel.set()
+            self._cv.notify_all()
+
+    @property
+    def cancel_reason(self) -> str | None:
+        """The reason given to :meth:`request_cancel`, None if not cancelled."""
+        return self._cancel_reason[1] if self.cancel.is_set() else None
+
+    def cancel_error(self, detail: str = "") -> BaseException:
+        """The outcome of a cancelled run (see :meth:`request_cancel`)."""
+        kind, reason = self._cancel_reason
+        return kind(f"plan {self.job_id} was {reason}{detail}")
+
+    def wait(self, timeout: float | None) -> bool:
+        """Block until done, a cancel request or ``timeout`` seconds; True if done."""
+        with self._cv:
+            if not self.done.is_set():
+                self._cv.wait(timeout)
+            return self.done.is_set()
+
+    def memo(self, key: str, build: Callable[[], object]) -> object:
+        """``build()`` once per job and key, under the job's lock (for the node's messages,
+        shared by the requester's answer and the published topics)."""
+        with self._cv:
+            if key not in self._memo:
+                self._memo[key] = build()
+            return self._memo[key]
+
+
+@dataclass(frozen=True)
+class JobProgress:
+    """A generation of ``job`` completed."""
+
+    job: PlanJob
+    progress: Progress
+
+
+@dataclass(frozen=True)
+class JobFinished:
+    """``job`` is done (``job.result`` or ``job.error``)."""
+
+    job: PlanJob
+
+
+@dataclass(frozen=True)
+class MapReady:
+    """A map's World is built and prepared.
+
+    Attributes:
+        inputs: the snapshot it was built from. world: the World.
+        seconds: {part: seconds}: "world" (building it) and prepare_world's parts.
+        total_s: wall time from the map's arrival at the worker to ready, interruptions
+            by budgeted jobs included. interruptions: how often it yielded to such a job.
+    """
+
+    inputs: MapInputs
+    world: World
+    seconds: dict
+    total_s: float
+    interruptions: int = 0
+
+
+@dataclass(frozen=True)
+class MapFailed:
+    """The map could not be turned into a World (plans get ``error`` until the next map)."""
+
+    inputs: MapInputs
+    error: BaseException
+
+
+class _Deadline(Termination):
+    """Stop at a fixed :data:`clock` time (the job's arrival + budget)."""
+
+    def __init__(self, deadline: float):
+        self.deadline = deadline
+
+    def reason(self, generation: int) -> str | None:
+        return STOP_TIME_BUDGET if clock() >= self.deadline else None
 
 
 def build_world(inputs: MapInputs, settings: NodeSettings) -> World:
@@ -125,30 +256,62 @@ def build_world(inputs: MapInputs, settings: NodeSettings) -> World:
     return World(box(*settings.workspace), inputs.polygons, robot_radius=radius)
 
 
+@dataclass
+class _Preparation:
+    """The preparation of the current World, possibly interrupted and resumed."""
+
+    inputs: MapInputs
+    settings: NodeSettings
+    arrived: float
+    seconds: dict
+    interruptions: int = 0
+    reported: bool = False    # MapReady posted (or nothing to report: an inline rebuild)
+
+
 class PlannerWorker:
-    """One thread running queued PlanJobs in order (see the module docstring).
+    """One thread running map preparations and PlanJobs (see the module docstring).
 
     Args:
-        notify: called (from the worker thread) after each item put on ``finished``.
-        planner: the planning function, ``moea_planner.core.plan`` by default.
+        notify: called (from the worker thread) after each item put on :attr:`events`.
+        planner: builds a run: ``planner(world, start, goal, config, rng=..., termination=...,
+            initial_paths=...)`` returning an object with ``has_next()``, ``step()``,
+            ``generation``, ``progress()`` and ``result()`` (default: the core's Planner).
+        prepare: ``prepare(world, config, checkpoint=...)`` (default: ``prepare_world``).
     """
 
-    def __init__(self, notify: Callable[[], None], planner: Callable[..., PlanResult] = plan):
-        self.finished: queue.SimpleQueue = queue.SimpleQueue()
+    def __init__(self, notify: Callable[[], None], planner: Callable[..., Planner] = Planner,
+                 prepare: Callable = prepare_world):
+        self.events: queue.SimpleQueue = queue.SimpleQueue()
         self._notify = notify
         self._planner = planner
+        self._prepare_world = prepare
         self._cv = threading.Condition()
         self._pending: deque[PlanJob] = deque()
         self._current: PlanJob | None = None
+        self._new_map: tuple[MapInputs, NodeSettings, float, int] | None = None
         self._stopping = False
+        self._after_map = False
+        self._map_seq = 0           # maps set so far; a job records the count at its submission
+        # Worker-thread state: the latest applied inputs, the World built from them.
+        self._inputs = MapInputs()
         self._world_key = None
         self._world: World | None = None
+        self._world_error: BaseException | None = None
+        self._preparation: _Preparation | None = None   # not None: not fully prepared
         self._thread = threading.Thread(target=self._run, name="moea_planner_worker", daemon=True)
         self._thread.start()
 
     # ------------------------------------------------------------------ node side
+    def set_map(self, inputs: MapInputs, settings: NodeSettings) -> None:
+        """Build and prepare the World of ``inputs`` before the next job (replacing a map
+        not applied yet; interrupting the preparation of an older one)."""
+        with self._cv:
+            self._map_seq += 1
+            self._new_map = (inputs, settings, clock(), self._map_seq)
+            self._cv.notify_all()
+
     def submit(self, job: PlanJob) -> None:
-        """Queue a job; a preemptible job cancels the running and waiting preemptible ones.
+        """Queue a job; a job with a lane cancels the running and waiting ones of its lane.
 
         After :meth:`stop`, the job finishes at once as cancelled.
         """
@@ -157,19 +320,56 @@ class PlannerWorker:
             if self._stopping:
                 preempted.append(job)
             else:
-                if job.preemptible:
-                    preempted = [j for j in self._pending if j.preemptible]
+                if job.lane is not None:
+                    preempted = [j for j in self._pending if j.lane == job.lane]
                     for j in preempted:
                         self._pending.remove(j)
-                    if self._current is not None and self._current.preemptible:
-                        self._current.cancel_reason = f"preempted by plan {job.job_id}"
-                        self._current.cancel.set()
+                    current = self._current
+                    if current is not None and current.lane == job.lane:
+                        current.request_cancel(f"preempted by plan {job.job_id}")
+                job.map_seq = self._map_seq
                 self._pending.append(job)
                 self._cv.notify_all()
         for j in preempted:
-            self._report(j, error=PlanCancelled(f"plan {j.job_id} was preempted by plan "
-                                                f"{job.job_id} before it started"
-                                                if j is not job else "the planner is shutting down"))
+            self.finish(j, error=PlanCancelled(
+                f"plan {j.job_id} was preempted by plan {job.job_id} before it started"
+                if j is not job else "the planner is shutting down"))
+
+    def finish(self, job: PlanJob, result: PlanResult | None = None,
+               error: BaseException | None = None) -> bool:
+        """End ``job`` with an outcome and report it (any thread; no-op if already done).
+
+        The node uses it when a waiter's deadline passes before the worker has answered; the
+        worker then drops the job (or stops running it).
+        """
+        if not job.finish(result, error):
+            return False
+        job.cancel.set()
+        self.events.put(JobFinished(job))
+        self._notify()
+        return True
+
+    def cancel(self, job: PlanJob, reason: str, kind: type = PlanCancelled) -> None:
+        """Cancel one job: a waiting one ends at once, the running one at its next check."""
+        with self._cv:
+            waiting = job in self._pending
+            if waiting:
+                self._pending.remove(job)
+        job.request_cancel(reason, kind)
+        if waiting:
+            self.finish(job, error=job.cancel_error(" before it started"))
+
+    def cancel_all(self, reason: str, kind: type = PlanCancelled) -> None:
+        """End the running job and every waiting one with ``kind`` (e.g. deactivation)."""
+        with self._cv:
+            waiting = list(self._pending)
+            self._pending.clear()
+            current = self._current
+        if current is not None:
+            current.request_cancel(reason, kind)
+        for job in waiting:
+            job.request_cancel(reason, kind)
+            self.finish(job, error=job.cancel_error(" before it started"))
 
     def wait_busy(self, timeout: float) -> bool:
         """Block until a job is running (or ``timeout`` seconds pass); True if one is."""
@@ -179,25 +379,20 @@ class PlannerWorker:
     def stop(self, timeout: float = 1.0) -> bool:
         """Cancel the running job and every waiting one, then join the thread.
 
-        Every cancelled job finishes with PlanCancelled (its ``done`` set), the running one
-        too if the thread is still inside a step that polls no cancel flag (e.g. a huge map
-        conversion) when ``timeout`` seconds have passed; such a thread, which never touches
-        rclpy, is left to exit on its own. Returns True if the thread ended in time.
+        Every job finishes with PlanCancelled, the running one too if the thread is still
+        inside a step that polls no cancel flag (e.g. a huge map conversion) when ``timeout``
+        seconds have passed; such a thread, which never touches rclpy, is left to exit on its
+        own. Returns True if the thread ended in time.
         """
         with self._cv:
             self._stopping = True
-            waiting = list(self._pending)
-            self._pending.clear()
-            if self._current is not None:
-                self._current.cancel.set()
             self._cv.notify_all()
-        for job in waiting:
-            self._report(job, error=PlanCancelled("the planner is shutting down"))
+        self.cancel_all("cancelled: the planner is shutting down")
         self._thread.join(timeout)
         with self._cv:
             stuck = self._current
         if stuck is not None:  # inside a step that polls no cancel flag: answer it anyway
-            self._report(stuck, error=PlanCancelled("the planner is shutting down"))
+            self.finish(stuck, error=stuck.cancel_error())
         return not self._thread.is_alive()
 
     def is_alive(self) -> bool:
@@ -205,52 +400,134 @@ class PlannerWorker:
         return self._thread.is_alive()
 
     # ------------------------------------------------------------------ worker thread
-    def _report(self, job: PlanJob, result: PlanResult | None = None,
-                error: BaseException | None = None) -> None:
-        if job.finish(result, error):
-            self.finished.put(job)
-            self._notify()
+    def _post(self, event) -> None:
+        self.events.put(event)
+        self._notify()
 
     def _run(self) -> None:
         while True:
             with self._cv:
-                self._cv.wait_for(lambda: self._pending or self._stopping)
+                self._cv.wait_for(lambda: self._stopping or self._new_map is not None
+                                  or self._pending or self._preparation is not None)
                 if self._stopping:
                     return
-                job = self._current = self._pending.popleft()
-                self._cv.notify_all()
-            try:
-                result, error = self._execute(job), None
-            except Exception as exc:  # every job gets an outcome; error_code() classifies it
-                result, error = None, exc
-            with self._cv:
-                self._current = None
-            self._report(job, result, error)
+                new_map, job = self._new_map, None
+                # A stream of map changes must not starve the queue: after a map, a job that
+                # was queued before the next map (a job always sees the maps sent before it).
+                if new_map is not None and not (self._after_map and self._pending
+                                                and self._pending[0].map_seq < new_map[3]):
+                    self._new_map = None
+                else:
+                    new_map = None
+                    if self._pending:
+                        job = self._current = self._pending.popleft()
+                        self._cv.notify_all()
+                self._after_map = new_map is not None
+            if new_map is not None:
+                self._apply_map(*new_map[:3])
+            elif job is not None:
+                self._run_job(job)
+                with self._cv:
+                    self._current = None
+            else:
+                self._prepare()
+
+    def _apply_map(self, inputs: MapInputs, settings: NodeSettings, arrived: float) -> None:
+        if (inputs.version, settings.map_key) == self._world_key:
+            return                  # e.g. a parameter change that leaves the World as it is
+        self._inputs = inputs
+        seconds = {}
+        if self._build(inputs, settings, seconds):
+            self._preparation = _Preparation(inputs, settings, arrived, seconds)
+            self._prepare()
+
+    def _build(self, inputs: MapInputs, settings: NodeSettings, seconds: dict) -> bool:
+        """Build the World of ``inputs``; False (and MapFailed posted) if it is unusable."""
+        self._world_key = (inputs.version, settings.map_key)
+        self._world, self._world_error, self._preparation = None, None, None
+        t0 = time.perf_counter()
+        try:
+            self._world = build_world(inputs, settings)
+        except Exception as exc:   # the map is unusable: every plan gets this error
+            self._world_error = exc
+            if not isinstance(exc, NoMapError):
+                self._post(MapFailed(inputs, exc))
+            return False
+        seconds["world"] = time.perf_counter() - t0
+        return True
+
+    def _prepare(self) -> None:
+        """Prepare the current World, yielding to a newer map or a job with a budget."""
+        prep = self._preparation
+        if prep is None or self._world is None:
+            self._preparation = None
+            return
+        try:
+            done = self._prepare_world(self._world, prep.settings.config,
+                                       checkpoint=self._preparation_checkpoint)
+        except Interrupted:
+            prep.interruptions += 1
+            return
+        except Exception as exc:   # a bug in the preparation: plans compute what they need
+            self._preparation = None
+            self._post(MapFailed(prep.inputs, exc))
+            return
+        self._preparation = None
+        if not prep.reported:
+            prep.seconds.update(done.seconds)
+            self._post(MapReady(prep.inputs, self._world, dict(prep.seconds),
+                                clock() - prep.arrived, prep.interruptions))
+
+    def _preparation_checkpoint(self) -> None:
+        with self._cv:
+            if self._stopping or self._new_map is not None:
+                raise Interrupted("superseded")
+            if any(job.budget > 0 for job in self._pending):
+                raise Interrupted("a job with a time budget is waiting")
+
+    def _world_for(self, settings: NodeSettings) -> World:
+        """The World for a job's settings (built again, unprepared, if its map settings
+        differ from those of the last map)."""
+        if self._world_key != (self._inputs.version, settings.map_key):
+            if self._build(self._inputs, settings, {}):
+                # Prepared when the queue is empty; this plan computes what it needs itself.
+                self._preparation = _Preparation(self._inputs, settings, clock(), {},
+                                                 reported=True)
+        if self._world_error is not None:
+            raise self._world_error
+        return self._world
+
+    def _run_job(self, job: PlanJob) -> None:
+        if job.done.is_set():          # finished by the node (its waiter's deadline) already
+            return
+        if job.cancel.is_set():
+            self.finish(job, error=job.cancel_error(" before it started"))
+            return
+        try:
+            result, error = self._execute(job), None
+        except Exception as exc:  # every job gets an outcome; error_code() classifies it
+            result, error = None, exc
+        self.finish(job, result, error)
 
     def _execute(self, job: PlanJob) -> PlanResult:
-        settings = job.settings
-        key = (job.inputs.grid_version, job.inputs.markers_version, settings.workspace,
-               settings.robot_radius, settings.occupied_threshold, settings.unknown_is_obstacle)
-        if key != self._world_key:
-            self._world_key, self._world = None, None
-            self._world = build_world(job.inputs, settings)
-            self._world_key = key
-        config = settings.config
-        if job.max_planning_time > 0:
-            config = config.replace(max_planning_time=job.max_planning_time)
-
-        def progress(p: Progress) -> None:
-            self.finished.put((job, p))
-            self._notify()
-
-        result = self._planner(self._world, job.start, job.goal, config, rng=settings.rng_seed,
-                               progress=progress if job.report_progress else None,
-                               should_cancel=job.cancel.is_set)
+        world = self._world_for(job.settings)
+        config = job.settings.config
+        termination = AnyOf([MaxGenerations(config.generations), Cancellation(job.cancel.is_set),
+                             _Deadline(job.deadline)])
+        planner = self._planner(world, job.start, job.goal, config, rng=job.settings.rng_seed,
+                                termination=termination, initial_paths=list(job.initial_paths))
+        while planner.has_next():
+            before = planner.generation
+            planner.step()
+            if job.report_progress and planner.generation > before:
+                self._post(JobProgress(job, planner.progress()))
+        result = planner.result()
         if result.stop_reason == STOP_CANCELLED:
-            raise PlanCancelled(f"plan {job.job_id} was {job.cancel_reason} after "
-                                f"{result.generations} generations")
+            raise job.cancel_error(f" after {result.generations} generations")
         if len(result) == 0:      # the budget ran out before the seeding found a first path
-            raise PlanTimeout(f"the time budget of {config.max_planning_time:g} s ran out during "
-                              f"the initialisation ({result.elapsed_s:.3g} s), before the first "
-                              "path was found; raise max_planning_time")
+            waited = result.elapsed_s
+            raise PlanTimeout(
+                f"the time budget of {job.budget:g} s (counted from the request's arrival) ran "
+                f"out before the first path was found ({clock() - job.received:.3g} s after "
+                f"arrival, {waited:.3g} s of them planning); raise max_planning_time")
         return result

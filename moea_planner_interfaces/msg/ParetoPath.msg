@@ -8,5 +8,5 @@ float64 length
 # Objective 2: negated minimum clearance to any obstacle or the workspace border, metres
 # (more negative = safer).
 float64 safety
-# Objective 3: mean turning angle at the interior vertices, degrees (0 = straight line).
+# Objective 3: mean turning angle at the interior vertices, radians (0 = straight line).
 float64 smoothness
