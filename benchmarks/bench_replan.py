@@ -9,7 +9,7 @@ goal (28, 13), the paper's defaults: 80 x 100), per seed:
    (``moea_planner/ros/worker.py`` ``build_world``), prepared with ``prepare_world`` (the node
    does that on the map's arrival, before any request);
 3. a cold replan on the new World and a warm replan seeded with the first plan's set
-   (``Planner(..., initial_paths=first.paths)``: re-anchored, repaired or dropped where they
+   (``Planner(..., initial_paths=first)``: re-anchored, repaired or dropped where they
    now collide), same seed, each stepped one generation at a time.
 
 Reported per seed: the cold replan's time and final hypervolume (HV), the time at which the
@@ -57,45 +57,6 @@ def box_across(route: np.ndarray, size: float = BOX):
     return box(centre.x - half, centre.y - half, centre.x + half, centre.y + half)
 
 
-def detour_repair(world: World, paths: list, objectives: np.ndarray, added) -> list:
-    """Prototype of a stronger warm-start repair (a proposed core change, not the core's):
-    every segment of a previous path that crosses the ``added`` obstacle (a Shapely polygon,
-    not inflated) goes around it instead, at the path's own previous clearance where there
-    is room: the shorter way along the convex hull of the obstacle grown by the robot radius
-    plus that clearance (the shortest way round a convex obstacle). Vertices inside that
-    grown hull are dropped first. Paths that still collide with the rest of the map are left
-    to the Planner's own repair (which drops them)."""
-    import shapely
-    out = []
-    for path, (_, safety, _) in zip(paths, objectives):
-        grown = added.buffer(world.robot_radius + max(-float(safety), 1e-3)).convex_hull
-        shapely.prepare(grown)
-        keep = [0] + [k for k in range(1, len(path) - 1)
-                      if not grown.contains(shapely.Point(path[k]))] + [len(path) - 1]
-        pts = [np.asarray(path[k], float) for k in keep]
-        fixed = [pts[0]]
-        for p, q in zip(pts[:-1], pts[1:]):
-            seg = LineString([p, q])
-            if seg.crosses(grown) or seg.within(grown):
-                ring = shapely.convex_hull(shapely.MultiPoint(
-                    list(np.asarray(grown.exterior.coords)[:-1]) + [p, q]))
-                coords = [tuple(c) for c in np.asarray(ring.exterior.coords)[:-1]]
-                try:
-                    i, j = coords.index(tuple(p)), coords.index(tuple(q))
-                except ValueError:       # p or q inside the hull: leave it to the Planner
-                    fixed.append(q)
-                    continue
-                n = len(coords)
-                forward = [coords[(i + k) % n] for k in range(1, (j - i) % n)]
-                backward = [coords[(i - k) % n] for k in range(1, (i - j) % n)]
-                chain = min((forward, backward),
-                            key=lambda c: LineString([p, *c, q]).length)
-                fixed.extend(np.asarray(c, float) for c in chain)
-            fixed.append(q)
-        out.append(np.array(fixed))
-    return out
-
-
 def stepped(planner: Planner) -> tuple[list[float], list[np.ndarray]]:
     """Run a planner to its end; after each generation the cumulative step time (s) and a
     copy of the repository's objectives."""
@@ -109,8 +70,7 @@ def stepped(planner: Planner) -> tuple[list[float], list[np.ndarray]]:
     return times, fronts
 
 
-def run_seed(world: World, config: PlannerConfig, seed: int, repair: str = "core",
-             warm_count: int = 0) -> dict:
+def run_seed(world: World, config: PlannerConfig, seed: int) -> dict:
     first = plan(world, START, GOAL, config, rng=seed)
     obstacle = box_across(first.best_path)
     changed = World(world.original_border, list(world.original_obstacles) + [obstacle],
@@ -120,13 +80,8 @@ def run_seed(world: World, config: PlannerConfig, seed: int, repair: str = "core
     cold_planner = Planner(changed, START, GOAL, config, rng=seed)
     build_cold = time.perf_counter() - t0
     cold_times, cold_fronts = stepped(cold_planner)
-    t0 = time.perf_counter()      # the detour repair counts as part of the warm replan
-    initial = (first.paths if repair == "core" else
-               detour_repair(changed, first.paths, first.objectives, obstacle))
-    if 0 < warm_count < len(initial):      # an evenly spaced selection (sorted by length)
-        initial = [initial[k] for k in np.linspace(0, len(initial) - 1, warm_count)
-                   .round().astype(int)]
-    warm_planner = Planner(changed, START, GOAL, config, rng=seed, initial_paths=initial)
+    t0 = time.perf_counter()
+    warm_planner = Planner(changed, START, GOAL, config, rng=seed, initial_paths=first)
     build_warm = time.perf_counter() - t0
     warm_times, warm_fronts = stepped(warm_planner)
     ideal, nadir = paper_reference_points(cold_fronts + warm_fronts, START, GOAL)
@@ -160,12 +115,6 @@ def main() -> int:
     parser.add_argument("--map", default=str(DEPOT), help="map_server YAML (default: depot)")
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--markdown", action="store_true", help="print the table as Markdown")
-    parser.add_argument("--warm-count", type=int, default=0,
-                        help="seed with at most this many of the previous paths (evenly "
-                        "spaced by length; 0 = all)")
-    parser.add_argument("--repair", choices=("core", "detour"), default="core",
-                        help="core: the previous set as it is (the core's repair); detour: "
-                        "first route it round the box (detour_repair, a proposed core change)")
     args = parser.parse_args()
     if not Path(args.map).is_file():
         print(f"map not found: {args.map}", file=sys.stderr)
@@ -175,7 +124,7 @@ def main() -> int:
     prepare_world(world, config)
     rows = []
     for seed in range(args.seeds):
-        row = run_seed(world, config, seed, args.repair, args.warm_count)
+        row = run_seed(world, config, seed)
         rows.append(row)
         print(f"seed {seed}: cold {row['cold_s']:.2f} s HV {row['cold_hv']:.4f}; warm reaches it "
               + (f"at generation {row['reached_generation']}, {row['reached_s']:.2f} s "
@@ -186,8 +135,7 @@ def main() -> int:
         (lambda cells: "  ".join(f"{c:>12}" for c in cells))
     print(f"Warm vs cold replan, {Path(args.map).name} r={RADIUS} m, start {START} goal {GOAL}, "
           f"a {BOX:g} m box on the best route's midpoint, paper defaults (80 x 100), "
-          f"{args.seeds} seeds, warm start: {args.repair}"
-          + (f", at most {args.warm_count} previous paths" if args.warm_count else ""))
+          f"{args.seeds} seeds")
     header = ["seed", "cold s", "cold HV", "warm reaches", "warm s", "warm/cold",
               "warm HV (end)", "HV gen 1 c/w", "99 % HV c/w s"]
     print(fmt(header))

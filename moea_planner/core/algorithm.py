@@ -41,6 +41,7 @@ from .result import STOP_TRIVIAL, PlanResult, Progress
 from .seeding import random_paths, route_seeds, safest_path, shortest_path, widest_path
 from .termination import (Checkpoint, Clock, Interrupted, Termination, WouldOverrun,
                           default_termination)
+from .warmstart import repair_paths
 from .world import World
 
 ProgressCallback = Callable[[Progress], None]
@@ -60,12 +61,14 @@ class Planner:
         termination: replaces the default one, ``default_termination(config.generations,
             config.max_planning_time, should_cancel, clock)``.
         clock: seconds, for the time budget and the reported times (tests pass a fake one).
-        initial_paths: warm start (beyond the paper): paths of an earlier plan, e.g. the
-            previous Pareto set before the map changed. Each is re-anchored to this start and
-            goal (its first and last point replaced) and repaired where it now collides
-            (rotation points inside an obstacle dropped; a path still colliding is dropped).
-            The feasible ones join the initial population after the two seeds (an evenly
-            spaced selection if they do not all fit) and all of them the initial repository.
+        initial_paths: warm start (beyond the paper): an earlier plan's result (or just its
+            paths), e.g. the last Pareto set before the map changed. Each path is re-anchored
+            to this start and goal and repaired where it now collides
+            (:func:`~.warmstart.repair_paths`: segments sent round the obstacle they now
+            cross, at the path's previous clearance where there is room); a path still
+            colliding is dropped. The repaired paths join the initial repository, and an
+            evenly spaced selection of them half of the initial population's room after the
+            seeds (random paths keep the other half, for diversity).
 
     Raises (at construction): ConfigError, EndpointInvalidError, StartOutsideError,
     GoalOutsideError, StartOccupiedError, GoalOccupiedError, NoValidPathError (start and
@@ -101,8 +104,12 @@ class Planner:
         self._pop: PathBatch | None = None
         self._rep: Repository | None = None
         self._operators: tuple[Operator, ...] = ()
+        previous = initial_paths.paths if isinstance(initial_paths, PlanResult) else initial_paths
         self._initial_paths = [np.asarray(p, dtype=float).reshape(-1, 2)
-                               for p in (initial_paths or ()) if len(p) >= 2]
+                               for p in (previous or ()) if len(p) >= 2]
+        self._initial_clearances = (
+            -np.asarray(initial_paths.objectives)[:, 1]
+            if isinstance(initial_paths, PlanResult) and len(initial_paths.objectives) else None)
         self._trivial = bool(np.array_equal(self.start, self.goal))
         self._signature = None if self._trivial else RouteSignature(world, self.start, self.goal)
         #: The corridor safety measure, or None for the paper's (eq. 3).
@@ -187,8 +194,9 @@ class Planner:
         self._seeds += route_seeds(world, self.start, self.goal, self._seeds[0],
                                    config.route_seeds, checkpoint=check)
         seeds = self._seeds if config.seed_shortest_path else self._seeds[1:]
-        warm = self._repaired(self._initial_paths, check)
-        room = max(config.population_size - len(seeds), 0)
+        warm = repair_paths(world, self.start, self.goal, self._initial_paths,
+                            self._initial_clearances, checkpoint=check)
+        room = max(config.population_size - len(seeds), 0) // 2
         chosen = (warm if len(warm) <= room else
                   [warm[k] for k in np.linspace(0, len(warm) - 1, room).round().astype(int)])
         seeds = seeds + chosen
@@ -212,30 +220,6 @@ class Planner:
                                           self.measure)
         self._pop, self._rep = pop, rep
         self.seed_time_s = self._clock() - self._t0
-
-    def _repaired(self, paths: list[np.ndarray], check: Checkpoint) -> list[np.ndarray]:
-        """Warm-start paths re-anchored to this start and goal, without rotation points that
-        lie in an obstacle; those still colliding are dropped."""
-        if not paths:
-            return []
-        check()
-        out = []
-        interior = [p[1:-1] for p in paths]
-        free = self.world.is_free(np.concatenate(interior)) if sum(map(len, interior)) else []
-        offset = 0
-        for middle in interior:
-            keep = np.asarray(free[offset:offset + len(middle)], bool)
-            offset += len(middle)
-            path = np.vstack([self.start, middle[keep], self.goal])
-            # Consecutive duplicates would make zero-length segments (discarded as infeasible).
-            path = path[np.r_[True, (np.diff(path, axis=0) != 0).any(axis=1)]]
-            if len(path) >= 2:
-                out.append(path)
-        if not out:
-            return []
-        batch = PathBatch.from_paths(out)
-        ok = evaluate(self.world, batch, exact_safety=False, measure=self.measure)
-        return [p for p, good in zip(out, ok.tolist()) if good]
 
     def _new_repository(self) -> Repository:
         return Repository(self.config.repository_size, self.config.grid_divisions,
