@@ -81,3 +81,38 @@ def test_keep_representative_puts_the_selected_extremes_and_routes_first():
     assert len({int(routes[k]) for k in keep}) == 3
     assert keep_representative(objectives, routes, 0, 20) == list(range(50))
     assert keep_representative(objectives, routes, 60, 20) == list(range(50))
+
+
+def _eager_greedy(objectives, count, first):
+    """The greedy hypervolume subset with every gain recomputed at each step (the slow
+    reference for the lazy search)."""
+    from moea_planner.core.selection import _contributions, normalised
+
+    chosen = list(dict.fromkeys(first))
+    z, ref = normalised(objectives), np.full(3, 1.1)
+    left = [i for i in range(len(z)) if i not in chosen]
+    while len(chosen) < count:
+        gains = _contributions(z[left], z[chosen], ref)
+        chosen.append(left.pop(int(np.argmax(gains))))
+    return sorted(chosen)
+
+
+@pytest.mark.parametrize("count", [3, 12, 40, 70])
+def test_the_lazy_greedy_subset_equals_the_eager_one(count, monkeypatch):
+    from moea_planner.core import selection
+
+    rng = np.random.default_rng(count)
+    x, y = rng.random(90), rng.random(90)
+    front = np.column_stack([x, y, 2 - x - y + 0.2 * rng.random(90)])
+    lazy = representative(front, count, first=[4, 0])
+    # The reference never reduces the intersections to their non-dominated ones (70 rows
+    # pass _REDUCE_ABOVE), so it also checks that reduction.
+    monkeypatch.setattr(selection, "_REDUCE_ABOVE", 10**6)
+    assert lazy == _eager_greedy(front, count, [4, 0])
+
+
+def test_hypervolumes_ignore_padding_at_the_reference_point():
+    rng = np.random.default_rng(4)
+    points = rng.random((3, 6, 3))
+    padded = np.concatenate([points, np.ones((3, 4, 3))], axis=1)
+    assert np.allclose(_hypervolumes(padded, np.ones(3)), _hypervolumes(points, np.ones(3)))

@@ -18,13 +18,14 @@ All objective arrays are (M, 3) float64 rows (length, safety, smoothness), minim
 """
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ConfigError
-from .pareto import best_compromise
+from .pareto import best_compromise, nondominated_mask
 
 #: The grammar, for messages and docs.
 PREFERENCE_FORMS = ("knee", "shortest", "safest", "smoothest", "weights:a,b,c",
@@ -141,21 +142,46 @@ def representative(objectives: np.ndarray, count: int, first: list[int] = ()) ->
     """Up to ``count`` rows that represent the set: ``first`` (e.g. the selected path, the
     extremes, the route alternatives; duplicates dropped), then greedily the row that adds
     most hypervolume to those chosen (objectives normalised over the set, reference point
-    1.1 in each, so every row adds some). Returns indices in ascending order."""
+    1.1 in each, so every row adds some; ties: the lower index). Returns indices in
+    ascending order.
+
+    The greedy search is lazy: a row's gain only shrinks as rows are chosen (hypervolume is
+    submodular), so a gain computed earlier bounds it from above; only the rows on top of
+    the heap of bounds are recomputed, a few at a time, and a row is chosen once its gain,
+    fresh for the rows chosen so far, is on top. This picks the same rows as recomputing
+    every gain at each step, in ~0.3 s instead of ~14 s for 300 rows of 300."""
     objectives = np.asarray(objectives, dtype=float).reshape(-1, 3)
     chosen: list[int] = []
     for index in first:
         if index not in chosen and len(chosen) < count:
             chosen.append(int(index))
-    z = normalised(objectives) if len(objectives) else objectives
-    ref = np.full(3, 1.1)
-    left = [i for i in range(len(z)) if i not in chosen]
-    while len(chosen) < count and left:
-        gain = _contributions(z[left], z[chosen], ref)
-        pick = left[int(np.argmax(gain))]
-        chosen.append(pick)
-        left.remove(pick)
+    left = [i for i in range(len(objectives)) if i not in chosen]
+    if len(chosen) >= count or not left:
+        return sorted(chosen)
+    z, ref = normalised(objectives), np.full(3, 1.1)
+    # Heap entries: (-gain, row, number of chosen rows the gain was computed for).
+    heap = [(-gain, index, len(chosen))
+            for gain, index in zip(_contributions(z[left], z[chosen], ref).tolist(), left)]
+    heapq.heapify(heap)
+    while len(chosen) < count and heap:
+        if heap[0][2] == len(chosen):
+            chosen.append(heapq.heappop(heap)[1])
+            continue
+        batch = []
+        while heap and heap[0][2] != len(chosen) and len(batch) < _LAZY_BATCH:
+            batch.append(heapq.heappop(heap)[1])
+        for gain, index in zip(_contributions(z[batch], z[chosen], ref).tolist(), batch):
+            heapq.heappush(heap, (-gain, index, len(chosen)))
     return sorted(chosen)
+
+
+#: Rows recomputed together in the lazy greedy search: more wastes work on rows that stay
+#: below the top, fewer pays NumPy's per-call overhead more often.
+_LAZY_BATCH = 4
+
+#: Above this many chosen rows, a candidate's intersections are reduced to their
+#: non-dominated ones before their hypervolume (which costs ~S² per candidate).
+_REDUCE_ABOVE = 48
 
 
 def _contributions(candidates: np.ndarray, chosen: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -166,27 +192,35 @@ def _contributions(candidates: np.ndarray, chosen: np.ndarray, ref: np.ndarray) 
     if len(chosen) == 0:
         return own
     overlap = np.maximum(candidates[:, None, :], chosen[None, :, :])      # (C, S, 3)
+    if len(chosen) > _REDUCE_ABOVE:
+        # Dominated intersections add no volume, and typically only a candidate's few
+        # neighbours remain; pad with ``ref`` (a point there adds none either).
+        kept = [points[nondominated_mask(points)] for points in overlap]
+        width = max(len(points) for points in kept)
+        overlap = np.full((len(kept), width, 3), ref)
+        for row, points in enumerate(kept):
+            overlap[row, :len(points)] = points
     return own - _hypervolumes(overlap, ref)
 
 
 def _hypervolumes(points: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """Hypervolume of each of C small 3-D point sets (C, S, 3) against ``ref``, by slicing
     along the third objective: between consecutive z values the dominated area is the 2-D
-    hypervolume of the points at or below the slice (sort by x, running minimum of y)."""
+    hypervolume of the points at or below the slice (by x, the running minimum of y), for all
+    S slices at once: (C, S, S) temporaries, so callers keep C · S² moderate."""
     c, s, _ = points.shape
-    order = np.argsort(points[:, :, 2], axis=1, kind="stable")
-    p = np.take_along_axis(points, order[:, :, None], axis=1)
-    z = np.concatenate([p[:, :, 2], np.full((c, 1), ref[2])], axis=1)      # (C, S + 1)
-    volume = np.zeros(c)
-    for k in range(s):
-        layer = p[:, :k + 1, :2]
-        by_x = np.argsort(layer[:, :, 0], axis=1, kind="stable")
-        xs = np.take_along_axis(layer[:, :, 0], by_x, axis=1)
-        ys = np.minimum.accumulate(np.take_along_axis(layer[:, :, 1], by_x, axis=1), axis=1)
-        widths = np.diff(np.concatenate([xs, np.full((c, 1), ref[0])], axis=1), axis=1)
-        area = (widths * np.maximum(ref[1] - ys, 0.0)).sum(axis=1)
-        volume += area * (z[:, k + 1] - z[:, k])
-    return volume
+    by_z = np.take_along_axis(points, np.argsort(points[:, :, 2], axis=1,
+                                                 kind="stable")[:, :, None], axis=1)
+    by_x = np.argsort(by_z[:, :, 0], axis=1, kind="stable")      # (C, S): z-ranks in x order
+    xs = np.take_along_axis(by_z[:, :, 0], by_x, axis=1)
+    widths = np.diff(np.concatenate([xs, np.full((c, 1), ref[0])], axis=1), axis=1)
+    ys = np.take_along_axis(by_z[:, :, 1], by_x, axis=1)
+    # Slice k holds the points of z-rank <= k; the others count as ref (no area).
+    present = by_x[:, None, :] <= np.arange(s)[None, :, None]               # (C, S, S)
+    lowest = np.minimum.accumulate(np.where(present, ys[:, None, :], ref[1]), axis=2)
+    areas = (widths[:, None, :] * (ref[1] - lowest)).sum(axis=2)           # (C, S)
+    heights = np.diff(np.concatenate([by_z[:, :, 2], np.full((c, 1), ref[2])], axis=1), axis=1)
+    return (areas * heights).sum(axis=1)
 
 
 def keep_representative(objectives: np.ndarray, routes: np.ndarray, count: int,
