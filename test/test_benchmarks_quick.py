@@ -236,7 +236,9 @@ def test_quick_mode_outputs_are_well_formed(tmp_path):
         pytest.skip(f"potholes.txt not found in {default_maps_dir()}")
     from benchmarks.paper_eval import main
 
-    assert main(["--quick", "--out", str(tmp_path)]) == 0
+    # Two scenarios and 10 generations: the smoke test of every output, not the figures.
+    assert main(["--quick", "--generations", "10", "--scenarios", "potholes-E,narrow_passage",
+                 "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "benchmarks.json").read_text())
     for key in ("command", "machine", "settings", "scenarios", "scm_average", "targets",
                 "timing", "figures", "total_wall_s"):

@@ -40,7 +40,8 @@ knobs = st.builds(
 
 
 @pytest.mark.filterwarnings("ignore::moea_planner.core.MapWarning")
-@settings(max_examples=400, deadline=None, derandomize=True, database=None,
+# 250 derandomised examples in the default run (~12 s); benchmarks/fuzz.py runs 10 000.
+@settings(max_examples=250, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(knobs=knobs, seed=st.integers(0, 2**63 - 1))
 def test_every_call_returns_a_correct_result_or_a_documented_error(knobs, seed):
