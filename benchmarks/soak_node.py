@@ -210,7 +210,7 @@ def main() -> int:
                         burst.append(client.call("outside", {C.GOAL_OUTSIDE_MAP}, (20.0, 1.0)))
                     else:
                         burst.append(client.send("preference", {C.INVALID_REQUEST}, goal,
-                                                 preference="knee"))
+                                                 preference="fastest"))
                 elif r < 0.80:
                     # A map change: wait for the earlier answers first (they were asked on
                     # the old map), then for the node to have taken the change.

@@ -1,4 +1,4 @@
-# planner_node parameters: the paper's defaults (Xue & Sun 2018, §4.8).
+# planner_node parameters: the paper's defaults (Xue & Sun 2018, §4.8), except safety_measure.
 #   ros2 run moea_planner planner_node --ros-args --params-file config/planner.yaml
 # Doubles are written with a decimal point (rclpy rejects an integer for a double parameter).
 planner:
@@ -23,6 +23,12 @@ planner:
     seed_shortest_path: true
     safest_seed: widest          # grid (the paper's) | widest (beyond the paper, better clearance)
     safety_bottleneck_only: false   # beyond the paper; false = paper behaviour
+    # Safety measure (beyond the paper): corridor = the least clearance outside the zones of
+    # radius endpoint_zone round start and goal (robots start and stop near walls: on real
+    # maps the paper's measure ties every path at the endpoints' clearance); path = eq. 3.
+    safety_measure: corridor     # corridor | path
+    endpoint_zone: 1.0           # metres, >= 0; at most a quarter of the start-goal distance is used
+    route_seeds: 2               # beyond the paper: shortest paths of other routes seeded, 0..20
     max_planning_time: 0.0       # seconds, 0 = unlimited
     seed: -1                     # -1 = fresh entropy every plan
     # Map and frames
@@ -35,6 +41,11 @@ planner:
     plan_on_goal: true
     marker_colour_by: length     # length | safety | smoothness
     feedback_period: 0.1         # seconds between ~/compute_pareto_set feedback messages
+    # Choosing from the set: the path published on plan (goal_pose plans, requests with an
+    # empty preference): knee | shortest | safest | smoothest | weights:a,b,c |
+    # min-clearance:X | max-length:X (X in metres); route alternatives a ParetoSet lists.
+    selection: knee
+    alternatives: 3
     replan_on_change: true       # replan the standing goal_pose goal when the map changes
     # Lifecycle: true = configure and activate at start-up; false = wait for lifecycle_manager
     autostart: true

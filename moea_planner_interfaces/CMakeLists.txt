@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ParetoPath.msg"
   "msg/ParetoSet.msg"
   "srv/PlanParetoSet.srv"
+  "srv/SelectPath.srv"
   "action/ComputeParetoSet.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs nav_msgs action_msgs
 )

@@ -3,8 +3,9 @@
 <package format="3">
   <name>moea_planner_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages, service and action of moea_planner: a Pareto set of paths, the ~/plan
-    service and the ~/compute_pareto_set action that return it.</description>
+  <description>Messages, services and action of moea_planner: a Pareto set of paths, the ~/plan
+    service and the ~/compute_pareto_set action that return it, and the ~/select service that
+    selects another of its paths.</description>
   <maintainer email="maintainers@moea-planner.invalid">moea_planner maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -21,7 +21,7 @@ from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from moea_planner_interfaces.action import ComputeParetoSet
 from moea_planner_interfaces.msg import ParetoSet
-from moea_planner_interfaces.srv import PlanParetoSet
+from moea_planner_interfaces.srv import PlanParetoSet, SelectPath
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import Log
@@ -29,6 +29,7 @@ from rclpy.action import ActionClient
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
@@ -133,6 +134,7 @@ class Probe(Node):
                                             durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.plan_client = self.create_client(PlanParetoSet, f"{planner}/plan")
         self.get_plan_client = self.create_client(GetPlan, f"{planner}/get_plan")
+        self.select_client = self.create_client(SelectPath, f"{planner}/select")
         self.action_client = ActionClient(self, ComputeParetoSet, f"{planner}/compute_pareto_set")
         self.change_state_client = self.create_client(ChangeState, f"{planner}/change_state")
         self.get_state_client = self.create_client(GetState, f"{planner}/get_state")
@@ -148,6 +150,7 @@ class Probe(Node):
             "the planner's /rosout not discovered"
         assert self.plan_client.wait_for_service(timeout_sec=TIMEOUT)
         assert self.get_plan_client.wait_for_service(timeout_sec=TIMEOUT)
+        assert self.select_client.wait_for_service(timeout_sec=TIMEOUT)
         assert self.action_client.wait_for_server(timeout_sec=TIMEOUT)
 
     def transition(self, transition_id: int) -> bool:
@@ -199,10 +202,15 @@ class Probe(Node):
         return done, future
 
     def plan(self, goal, start=None, *, frame: str = "map", max_paths: int = 0,
-             max_planning_time: float = 0.0, timeout: float = TIMEOUT):
+             max_planning_time: float = 0.0, preference: str = "", timeout: float = TIMEOUT):
         return self.call(self.plan_client,
                          plan_request(goal, start, frame=frame, max_paths=max_paths,
-                                      max_planning_time=max_planning_time), timeout)
+                                      max_planning_time=max_planning_time,
+                                      preference=preference), timeout)
+
+    def select(self, preference: str, timeout: float = TIMEOUT) -> SelectPath.Response:
+        """Call ~/select and return its response (None on timeout)."""
+        return self.call(self.select_client, SelectPath.Request(preference=preference), timeout)
 
 
 def pose(x: float, y: float, frame: str = "map", yaw: float = 0.0) -> PoseStamped:
@@ -261,9 +269,9 @@ def goal_request(goal, start=None, *, frame: str = "map", max_paths: int = 0,
 
 
 def plan_request(goal, start=None, *, frame: str = "map", max_paths: int = 0,
-                 max_planning_time: float = 0.0) -> PlanParetoSet.Request:
+                 max_planning_time: float = 0.0, preference: str = "") -> PlanParetoSet.Request:
     request = PlanParetoSet.Request(use_start=start is not None, max_paths=max_paths,
-                                    max_planning_time=max_planning_time)
+                                    max_planning_time=max_planning_time, preference=preference)
     request.goal = pose(*goal, frame=frame)
     if start is not None:
         request.start = pose(*start, frame=frame)
@@ -302,6 +310,12 @@ def poses_xy(path: Path) -> np.ndarray:
     return np.array([(p.pose.position.x, p.pose.position.y) for p in path.poses])
 
 
+def objectives(pareto: ParetoSet) -> np.ndarray:
+    """(M, 3) rows (length m, safety m, smoothness rad) of a ParetoSet, in message order:
+    what a client selects from (written out here, independently of the node's code)."""
+    return np.array([[p.length, p.safety, p.smoothness] for p in pareto.paths]).reshape(-1, 3)
+
+
 def blocked_samples(points: np.ndarray, grid: np.ndarray, *, eps: float = 1e-6,
                     step: float = RESOLUTION / 8) -> np.ndarray:
     """Independent collision check against the raw grid: sample every segment each ``step``
@@ -323,6 +337,30 @@ def blocked_samples(points: np.ndarray, grid: np.ndarray, *, eps: float = 1e-6,
                     and (grid[r, c] >= 65 or grid[r, c] < 0):
                 bad.append(p)
     return np.array(bad)
+
+
+def recording_planner(seen: list) -> Callable:
+    """A planner factory for PlannerNode that appends each plan's PlannerConfig to ``seen``
+    and then plans for real."""
+    def factory(world, start, goal, config, **kwargs):
+        seen.append(config)
+        return Planner(world, start, goal, config, **kwargs)
+    return factory
+
+
+def remote_parameter_setter(probe: Node, node_name: str = "planner") -> Callable:
+    """``set_remote(name, value)``: sets one parameter of ``node_name`` through its parameter
+    service (as ``ros2 param set`` does) and returns its SetParametersResult."""
+    client = AsyncParameterClient(probe, node_name)
+    assert client.wait_for_services(timeout_sec=TIMEOUT)
+
+    def set_remote(name, value):
+        done = threading.Event()
+        future = client.set_parameters([Parameter(name, value=value)])
+        future.add_done_callback(lambda _: done.set())
+        assert done.wait(TIMEOUT)
+        return future.result().results[0]
+    return set_remote
 
 
 class HeldPlanner:

@@ -136,7 +136,10 @@ def test_every_error_code_through_the_action(ros_graph):
     _map_ready(probe)
     expect(Codes.INVALID_REQUEST, "'odom'", GOAL, frame="odom")
     expect(Codes.INVALID_REQUEST, "nan", (math.nan, 1.0))
-    expect(Codes.INVALID_REQUEST, "preference 'knee'", GOAL, preference="knee")
+    expect(Codes.INVALID_REQUEST, "preference 'fastest' is not valid: unknown preference",
+           GOAL, preference="fastest")
+    expect(Codes.INVALID_REQUEST, "preference 'max-length:0' is not valid", GOAL,
+           preference="max-length:0")
     expect(Codes.INVALID_REQUEST, "max_planning_time", GOAL, max_planning_time=-1.0)
     expect(Codes.START_OUTSIDE_MAP, "start (20, 1)", GOAL, start=(20.0, 1.0))
     expect(Codes.GOAL_OUTSIDE_MAP, "goal (20, 1)", (20.0, 1.0))

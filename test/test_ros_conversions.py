@@ -13,13 +13,14 @@ from visualization_msgs.msg import Marker, MarkerArray
 from moea_planner.core import (ConfigError, EndpointInvalidError, GoalOccupiedError,
                                GoalOutsideError, InvalidMapError, NoValidPathError, PlanResult,
                                StartOccupiedError, StartOutsideError)
+from moea_planner.core.selection import (extremes, keep_representative, parse_preference,
+                                         route_alternatives)
 from moea_planner.ros.conversions import (InputError, MarkerObstacles, NodeInactive, NoMapError,
                                           PlanCancelled,
                                           PlanTimeout, error_code, grid_from_msg, marker_polygons,
-                                          limit_paths, markers_msg, pareto_set_msg, path_msg,
-                                          pose_xy,
-                                          select_paths, to_duration, yaw_of)
-from ros_support import grid_msg, pose, poses_xy, wall_grid
+                                          keep_paths, limit_paths, markers_msg, pareto_set_msg,
+                                          path_msg, pose_xy, reselect, to_duration, yaw_of)
+from ros_support import grid_msg, objectives, pose, poses_xy, wall_grid
 
 pytestmark = pytest.mark.ros
 Codes = PlanParetoSet.Response
@@ -128,32 +129,96 @@ def test_every_error_maps_to_its_code_with_the_message(exc, code):
     assert got == code and str(exc) in text
 
 
-def _result(n=5, best=2):
-    """n paths whose objectives come in reverse length order (the message sorts them)."""
+def _result(n=5, best=2, routes=None):
+    """n paths whose objectives come in reverse length order (the message sorts them: message
+    path i has length 10 + i, safety -1 - i, smoothness 5 i deg, so path 1 is the knee);
+    ``best`` is the message index claimed as best compromise; ``routes`` per message path."""
     paths = [np.array([[0.0, 0.0], [1.0, n - k], [3.0, 0.0]]) for k in range(n)]
     objectives = np.array([[10.0 + n - 1 - k, -n + k, 5.0 * (n - 1 - k)] for k in range(n)])
-    return PlanResult(paths, objectives, n - 1 - best, 7, 1.25, "generations")
+    routes = np.zeros(n, np.int64) if routes is None else np.asarray(routes)[::-1]
+    return PlanResult(paths, objectives, n - 1 - best, 7, 1.25, "generations", routes=routes)
 
 
-def test_select_paths_keeps_the_best_and_spreads_the_rest():
-    assert select_paths(5, 2, 0) == [0, 1, 2, 3, 4] == select_paths(5, 2, 9)
-    assert select_paths(5, 0, 3) == [0, 2, 4]
-    assert select_paths(5, 1, 3) == [0, 1, 4]
-    assert select_paths(5, 2, 1) == [2]
+def test_pareto_set_carries_routes_selection_and_alternatives():
+    header = Header(frame_id="map")
+    msg = pareto_set_msg(_result(routes=[0, 1, 0, 2, 1]), header, alternatives=2)
+    assert [p.route for p in msg.paths] == [0, 1, 0, 2, 1]
+    assert msg.best_index == 2 and msg.selected_index == 1 and msg.preference == "knee"
+    expected = route_alternatives(objectives(msg), np.array([0, 1, 0, 2, 1]), 2)
+    assert list(msg.alternatives) == expected and len(expected) == 2
+    assert len({msg.paths[k].route for k in msg.alternatives}) == 2
+    safest = pareto_set_msg(_result(), header, preference=parse_preference("safest"))
+    assert safest.selected_index == 4 and safest.preference == "safest"
+    assert list(safest.alternatives) == [1]            # one route: its best compromise
+    assert list(pareto_set_msg(_result(), header, alternatives=0).alternatives) == []
 
 
-def test_limit_paths_shares_the_path_messages():
+def test_reselect_copies_and_shares_the_paths():
     full = pareto_set_msg(_result(), Header(frame_id="map"))
-    assert limit_paths(full, 0) is full
-    two = limit_paths(full, 2)
-    assert len(two.paths) == 2 and two.paths[two.best_index] is full.paths[2]
-    assert two.generations == 7 and two.header.frame_id == "map"
+    other = reselect(full, parse_preference("min-clearance:3.5"))
+    assert other is not full and other.paths[0] is full.paths[0]
+    assert other.selected_index == 3 and other.preference == "min-clearance:3.5"
+    assert full.selected_index == 1 and full.preference == "knee"    # unchanged
+    assert (other.best_index, list(other.alternatives), other.generations) == (
+        full.best_index, list(full.alternatives), full.generations)
+
+
+@pytest.mark.parametrize("text", ["knee", "shortest", "safest", "smoothest", "weights:1,2,0",
+                                  "weights:0,0,1", "min-clearance:3.5", "min-clearance:99",
+                                  "max-length:12.5", "max-length:1", " SAFEST "])
+def test_every_preference_selects_what_the_core_picks_from_the_message(text):
+    """selected_index = parse_preference(text).select on the message's objectives (smoothness
+    in radians), for sets built from a result and re-selected from a message alike."""
+    header = Header(frame_id="map")
+    preference = parse_preference(text)
+    built = pareto_set_msg(_result(7, routes=[0, 1, 0, 2, 1, 0, 2]), header,
+                           preference=preference)
+    assert built.selected_index == preference.select(objectives(built))
+    assert built.preference == text.strip()
+    again = reselect(pareto_set_msg(_result(7), header), preference)
+    assert again.selected_index == built.selected_index
+
+
+def test_limit_paths_keeps_a_representative_subset_with_its_indices():
+    """max_paths: the core's keep_representative on the message's objectives and routes;
+    best_index, selected_index and alternatives index the paths kept."""
+    routes = [0, 1, 0, 2, 1, 0, 2]
+    full = pareto_set_msg(_result(7, best=3, routes=routes), Header(frame_id="map"),
+                          preference=parse_preference("smoothest"), alternatives=3)
+    assert limit_paths(full, 0) is full and limit_paths(full, 7) is full
+    objs = objectives(full)
+    for k in range(1, 7):
+        keep = keep_paths(full, k)
+        assert keep == keep_representative(objs, np.array(routes), k, full.selected_index)
+        sub = limit_paths(full, k)
+        assert [p is full.paths[i] for p, i in zip(sub.paths, keep)] == [True] * k
+        assert sub.paths[sub.selected_index] is full.paths[full.selected_index]
+        assert [sub.paths[a] for a in sub.alternatives] == [
+            full.paths[a] for a in full.alternatives if a in keep]
+        if k >= 3:          # the selected path and the three extremes (two are one here)
+            assert set(extremes(objs)) <= set(keep)
+        if full.best_index in keep:
+            assert sub.paths[sub.best_index] is full.paths[full.best_index]
+        assert (sub.generations, sub.preference, sub.header.frame_id) == (7, "smoothest", "map")
+    one = limit_paths(full, 1)
+    assert len(one.paths) == 1 and one.best_index == one.selected_index == 0
+
+
+def test_limit_paths_without_the_best_compromise_points_at_the_nearest_kept():
+    full = pareto_set_msg(_result(), Header(frame_id="map"), preference=parse_preference("safest"))
+    assert (full.best_index, full.selected_index) == (2, 4)
+    two = limit_paths(full, 2)      # the safest and the shortest (= smoothest) paths
+    assert [p.length for p in two.paths] == [10.0, 14.0]
+    assert two.selected_index == 1
+    # Distances to the ideal point over the whole set: path 0 -> 1.0, path 4 -> 1.41.
+    assert two.best_index == 0
 
 
 def test_pareto_set_and_markers_messages():
     header = Header(frame_id="map")
     msg = pareto_set_msg(_result(), header, goal_yaw=1.0)
     assert len(msg.paths) == 5 and msg.best_index == 2 and msg.generations == 7
+    assert msg.selected_index == 1 and list(msg.alternatives) == [1]
     assert [p.length for p in msg.paths] == [10.0, 11.0, 12.0, 13.0, 14.0]
     assert poses_xy(msg.paths[4].path)[1, 1] == 5.0   # path with input index 0
     assert (msg.planning_time.sec, msg.planning_time.nanosec) == (1, 250_000_000)
@@ -166,7 +231,12 @@ def test_pareto_set_and_markers_messages():
     # safety: most negative (path 4) is best -> green; path 0 worst -> red.
     assert markers[5].color.g == 1.0 and markers[5].color.r == 0.0
     assert markers[1].color.r == 1.0 and markers[1].color.g == 0.0
-    assert markers[3].scale.x == pytest.approx(0.3) and markers[1].scale.x == pytest.approx(0.1)
+    # The selected path (1, marker 2) is 3x as wide; best_index alone changes nothing.
+    assert markers[2].scale.x == pytest.approx(0.3) and markers[3].scale.x == pytest.approx(0.1)
+    two_routes = pareto_set_msg(_result(routes=[0, 1, 0, 1, 1]), header)
+    assert list(two_routes.alternatives) == [1, 2]      # route 1's best, then route 0's
+    widths = [m.scale.x for m in markers_msg(two_routes, "length", 0.1).markers[1:]]
+    assert widths == pytest.approx([0.1, 0.3, 0.2, 0.1, 0.1])     # alternatives 2x
     with pytest.raises(ValueError, match="colour_by"):
         markers_msg(msg, "colour", 0.1)
 
@@ -208,6 +278,16 @@ def test_action_result_has_the_service_error_codes():
         assert getattr(ComputeParetoSet.Result, name) == code == getattr(Codes, name)
 
 
+def test_select_path_codes_share_the_plan_service_values():
+    from moea_planner_interfaces.srv import SelectPath
+
+    from moea_planner.ros.conversions import ERROR_NAMES
+
+    for name in ("NONE", "UNKNOWN", "INVALID_REQUEST", "INACTIVE"):
+        assert getattr(SelectPath.Response, name) == getattr(Codes, name)
+    assert SelectPath.Response.NO_SET not in ERROR_NAMES     # its own code, no clash
+
+
 def test_smoothness_is_radians_on_messages():
     """REP-103: ParetoPath.smoothness and the feedback's best_smoothness are radians (the
     core reports degrees)."""
@@ -226,9 +306,13 @@ def test_smoothness_is_radians_on_messages():
 def test_preference_and_budget_checks_name_the_value():
     from moea_planner.ros.conversions import check_budget, check_preference
 
-    assert check_preference("") == ""
-    with pytest.raises(InputError, match="preference 'knee' is not supported"):
-        check_preference("knee")
+    default = parse_preference("safest")
+    assert check_preference("", default) is default and check_preference("  ", default) is default
+    assert check_preference("max-length:12", default) == parse_preference("max-length:12")
+    with pytest.raises(InputError, match="preference 'fastest' is not valid: unknown preference"):
+        check_preference("fastest", default)
+    with pytest.raises(InputError, match=r"preference 'weights:1,2' is not valid: weights"):
+        check_preference("weights:1,2", default)
     assert check_budget(0.5) == 0.5
     for bad in (-1.0, math.nan, math.inf):
         with pytest.raises(InputError, match="max_planning_time"):

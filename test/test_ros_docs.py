@@ -1,4 +1,5 @@
-"""The README's ROS section stays true: its service-call example plans, its parameter table is complete."""
+"""The README's ROS section stays true: its service-call examples plan and select, its parameter
+table is complete."""
 from __future__ import annotations
 
 import re
@@ -6,11 +7,12 @@ from pathlib import Path
 
 import pytest
 import yaml
-from moea_planner_interfaces.srv import PlanParetoSet
+from moea_planner_interfaces.srv import PlanParetoSet, SelectPath
 from visualization_msgs.msg import MarkerArray
 
 from moea_planner.ros.params import PARAMETERS
-from ros_support import poses_xy, wait_until
+from moea_planner.core.selection import parse_preference
+from ros_support import objectives, poses_xy, wait_until
 
 pytestmark = pytest.mark.ros
 DOC = (Path(__file__).resolve().parents[1] / "README.md").read_text()
@@ -53,6 +55,26 @@ def test_documented_topic_pub_and_service_call_work(ros_graph):
     assert 1 <= len(response.pareto_set.paths) <= 5
     xy = poses_xy(response.pareto_set.paths[0].path)
     assert tuple(xy[0]) == (1.0, 1.0) and tuple(xy[-1]) == (9.0, 9.0)
+
+
+def test_documented_select_call_reselects_the_last_set(ros_graph):
+    planner, probe = ros_graph(workspace=[0.0, 0.0, 10.0, 10.0])
+    select = _fill(SelectPath.Request(), _command(
+        r"ros2 service call /planner/select moea_planner_interfaces/srv/SelectPath"))
+    assert select.preference == "safest"
+    assert probe.call(probe.select_client, select).error_code == SelectPath.Response.NO_SET
+    probe.pub_obstacles.publish(_fill(MarkerArray(), _command(
+        r"ros2 topic pub --once /obstacles visualization_msgs/msg/MarkerArray")))
+    assert wait_until(lambda: len(planner._inputs.polygons) == 1)
+    request = _fill(PlanParetoSet.Request(), _command(
+        r"ros2 service call /planner/plan moea_planner_interfaces/srv/PlanParetoSet"))
+    request.max_paths = 0                      # the whole set, as ~/pareto_set has it
+    planned = probe.call(probe.plan_client, request)
+    assert planned.error_code == PlanParetoSet.Response.NONE, planned.error_msg
+    answer = probe.call(probe.select_client, select)
+    assert answer.error_code == SelectPath.Response.NONE, answer.error_msg
+    assert answer.index == parse_preference("safest").select(objectives(planned.pareto_set))
+    assert answer.path.safety == min(p.safety for p in planned.pareto_set.paths)
 
 
 def test_documented_action_goal_plans_with_feedback(ros_graph):

@@ -21,7 +21,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from moea_planner.core import Planner, evaluate_path
 from moea_planner.core.occupancy import grid_world
 from ros_support import (ORIGIN, RESOLUTION, TIMEOUT, HeldPlanner, blocked_samples, grid_msg,
-                         plan_request, pose, poses_xy, wait_until, wall_grid)
+                         plan_request, pose, poses_xy, recording_planner,
+                         remote_parameter_setter, wait_until, wall_grid)
 
 pytestmark = pytest.mark.ros
 Codes = PlanParetoSet.Response
@@ -68,14 +69,16 @@ def test_topics_map_start_goal_publish_every_output(ros_graph):
     # The wall forces a detour through the gap: every path is longer than the straight line.
     assert min(lengths) > math.dist(START, GOAL) + 1.0
 
-    best = poses_xy(pareto.paths[pareto.best_index].path)
-    np.testing.assert_allclose(poses_xy(probe.plans.messages[0]), best)
+    # plan: the selected path (the selection parameter's default, knee = the best compromise).
+    assert pareto.preference == "knee" and pareto.selected_index == pareto.best_index
+    selected = poses_xy(pareto.paths[pareto.selected_index].path)
+    np.testing.assert_allclose(poses_xy(probe.plans.messages[0]), selected)
     markers = probe.markers.messages[0].markers
     assert markers[0].action == Marker.DELETEALL
     strips = markers[1:]
     assert len(strips) == n and all(m.type == Marker.LINE_STRIP for m in strips)
     widths = [m.scale.x for m in strips]
-    assert widths[pareto.best_index] == max(widths) and widths.count(max(widths)) == 1
+    assert widths[pareto.selected_index] == max(widths) and widths.count(max(widths)) == 1
 
 
 def _marker(kind, mid, *, x=0.0, y=0.0, sx=0.0, sy=0.0, points=(), ns="obstacles"):
@@ -122,7 +125,7 @@ def test_marker_obstacles_polygon_only_workspace(ros_graph):
 
 
 def test_services_plan_and_get_plan(ros_graph):
-    """(c) ~/plan returns the set (max_paths honoured); ~/get_plan the best path."""
+    """(c) ~/plan returns the set (max_paths honoured); ~/get_plan the selected path."""
     planner, probe = ros_graph()
     grid = wall_grid()
     probe.pub_map.publish(grid_msg(grid))
@@ -134,9 +137,10 @@ def test_services_plan_and_get_plan(ros_graph):
     assert len(full.pareto_set.paths) >= 2, "need a set of several paths for max_paths"
     limited = probe.plan(GOAL, START, max_paths=1)
     assert limited.error_code == Codes.NONE and len(limited.pareto_set.paths) == 1
-    assert limited.pareto_set.best_index == 0
-    # Same seed parameter -> identical set, so the single path is the best of the full set.
-    best = full.pareto_set.paths[full.pareto_set.best_index]
+    assert limited.pareto_set.best_index == limited.pareto_set.selected_index == 0
+    # Same seed parameter -> identical set, so the single path is the selected one of the
+    # full set (knee: the best compromise).
+    best = full.pareto_set.paths[full.pareto_set.selected_index]
     np.testing.assert_allclose(poses_xy(limited.pareto_set.paths[0].path), poses_xy(best.path))
 
     request = GetPlan.Request(start=pose(*START), goal=pose(*GOAL))
@@ -197,23 +201,8 @@ def test_map_in_wrong_frame_is_rejected(ros_graph):
 def test_set_parameters_rejects_with_reason_and_applies_to_next_plan(ros_graph):
     """(e) operators.safety = 1.5 rejected with a reason; 0.2 accepted and used next."""
     seen = []
-
-    def recording_planner(world, start, goal, config, **kwargs):
-        seen.append(config)
-        return Planner(world, start, goal, config, **kwargs)
-
-    planner, probe = ros_graph(recording_planner, workspace=[0.0, 0.0, 10.0, 10.0])
-    from rclpy.parameter_client import AsyncParameterClient
-
-    client = AsyncParameterClient(probe, "planner")
-    assert client.wait_for_services(timeout_sec=TIMEOUT)
-
-    def set_remote(name, value):
-        done = threading.Event()
-        future = client.set_parameters([Parameter(name, value=value)])
-        future.add_done_callback(lambda _: done.set())
-        assert done.wait(TIMEOUT)
-        return future.result().results[0]
+    planner, probe = ros_graph(recording_planner(seen), workspace=[0.0, 0.0, 10.0, 10.0])
+    set_remote = remote_parameter_setter(probe)
 
     rejected = set_remote("operators.safety", 1.5)
     assert not rejected.successful and "operators.safety" in rejected.reason

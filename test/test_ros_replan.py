@@ -94,7 +94,7 @@ def test_map_change_replans_the_standing_goal_warm_started(ros_graph):
     probe.pub_goal.publish(pose(*GOAL))
     assert probe.pareto_sets.wait_for(1), "the goal_pose plan was not published"
     first = probe.pareto_sets.messages[0]
-    assert held.initial[0] == []
+    assert held.initial[0] is None
 
     # A box across the best route, beyond the gap: the old set collides there.
     best = poses_xy(first.paths[first.best_index].path)
@@ -104,7 +104,7 @@ def test_map_change_replans_the_standing_goal_warm_started(ros_graph):
     obstacle = box(*(centre - 0.3), *(centre + 0.3))
     assert probe.pareto_sets.wait_for(2), "no replan after the map change"
     replanned = probe.pareto_sets.messages[1]
-    assert len(held.initial) == 2 and len(held.initial[1]) == len(first.paths)
+    assert len(held.initial) == 2 and len(held.initial[1].paths) == len(first.paths)
     for item in replanned.paths:
         xy = poses_xy(item.path)
         np.testing.assert_allclose(xy[[0, -1]], [START, GOAL])

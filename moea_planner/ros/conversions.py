@@ -2,13 +2,15 @@
 
 Inputs: poses (``geometry_msgs``), ``nav_msgs/OccupancyGrid`` and ``visualization_msgs``
 markers become NumPy points, a :class:`GridData` snapshot and Shapely polygons; a request's
-``preference`` string is checked by :func:`check_preference`, the one place that knows the
-preference grammar. Outputs: a :class:`~moea_planner.core.PlanResult` becomes
-``nav_msgs/Path``, ``ParetoSet`` and an RViz ``MarkerArray``, a
-:class:`~moea_planner.core.Progress` the action's feedback. :func:`error_code` maps every
-error the core (or this module) raises to an error code (the same constants in
-``PlanParetoSet.Response`` and ``ComputeParetoSet.Result``), in one place (STYLE.md §4, after
-nav2's planner_server).
+``preference`` string is parsed by :func:`check_preference`, the one place that validates a
+request's preference (the grammar is the core's, :mod:`moea_planner.core.selection`).
+Outputs: a :class:`~moea_planner.core.PlanResult` becomes ``nav_msgs/Path``, ``ParetoSet``
+(routes, the selected path, the route alternatives) and an RViz ``MarkerArray``, a
+:class:`~moea_planner.core.Progress` the action's feedback; :func:`limit_paths` cuts a set to
+a client's ``max_paths`` and :func:`reselect` selects another of its paths (``~/select``),
+both from the message alone. :func:`error_code` maps every error the core (or this module)
+raises to an error code (the same constants in ``PlanParetoSet.Response`` and
+``ComputeParetoSet.Result``), in one place (STYLE.md §4, after nav2's planner_server).
 
 Everything here is a pure function of its arguments (no node, no rclpy entity), so the
 worker thread may call the input-side helpers and tests can call all of them directly.
@@ -36,6 +38,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from ..core import (ConfigError, EndpointInvalidError, GoalOccupiedError, GoalOutsideError,
                     InvalidMapError, NoValidPathError, OBJECTIVE_NAMES, PlannerError, PlanResult,
                     Progress, StartOccupiedError, StartOutsideError)
+from ..core.selection import Preference, keep_representative, normalised, parse_preference
 
 Codes = PlanParetoSet.Response
 
@@ -105,17 +108,16 @@ def error_code(exc: BaseException) -> tuple[int, str]:
 
 
 # --------------------------------------------------------------------------- inputs
-#: The preferences a request may name. Only "" (none: the best compromise) until the
-#: preference grammar (knee, shortest, safest, ...) lands; it will be parsed here.
-PREFERENCES = ("",)
-
-
-def check_preference(preference: str) -> str:
-    """Validate a request's ``preference``; returns it. InputError naming it otherwise."""
-    if preference not in PREFERENCES:
-        raise InputError(f"preference {preference!r} is not supported: only '' (no preference, "
-                         "the best compromise) is accepted for now")
-    return preference
+def check_preference(preference: str, default: Preference) -> Preference:
+    """Parse a request's ``preference`` (the core's grammar: knee | shortest | safest |
+    smoothest | weights:a,b,c | min-clearance:X | max-length:X); an empty (or blank) one is
+    ``default``, the ``selection`` parameter. InputError naming the text otherwise."""
+    if not preference.strip():
+        return default
+    try:
+        return parse_preference(preference)
+    except ConfigError as exc:
+        raise InputError(f"preference {preference!r} is not valid: {exc.reason}") from None
 
 
 def check_budget(seconds: float) -> float:
@@ -343,25 +345,35 @@ def _pose_stamped(header: Header, x: float, y: float, qz: float, qw: float) -> P
     return stamped
 
 
-def select_paths(n: int, best_index: int, max_paths: int) -> list[int]:
-    """Which of ``n`` paths (sorted by length) to keep: all when ``max_paths`` is 0 or >= n,
-    else the best compromise plus paths evenly spread over the sorted set, the shortest and
-    the longest kept when max_paths >= 3 (sorted indices)."""
-    if max_paths == 0 or max_paths >= n:
-        return list(range(n))
-    picks = {int(round(i)) for i in np.linspace(0, n - 1, max_paths)}
-    if best_index not in picks:  # the best replaces the nearest pick, keeping the extremes
-        picks.remove(min(picks, key=lambda k: (k in (0, n - 1), abs(k - best_index), k)))
-        picks.add(best_index)
-    return sorted(picks)
+def preference_text(preference: Preference) -> str:
+    """How a preference is shown in ParetoSet.preference and the logs ("knee" for "")."""
+    return preference.text.strip() or preference.kind
 
 
-def pareto_set_msg(result: PlanResult, header: Header, *,
-                   goal_yaw: float | None = None) -> ParetoSet:
+def objectives_of(pareto_set: ParetoSet) -> np.ndarray:
+    """(M, 3) float64 rows (length m, safety m, smoothness rad) of a ParetoSet's paths, in
+    message order: what :func:`reselect` and :func:`limit_paths` select from, as a client
+    would (a preference picks the same row in radians as in degrees: every rule compares
+    objectives normalised over the set, or length and safety)."""
+    return np.array([(p.length, p.safety, p.smoothness) for p in pareto_set.paths],
+                    dtype=float).reshape(-1, 3)
+
+
+def pareto_set_msg(result: PlanResult, header: Header, *, goal_yaw: float | None = None,
+                   preference: Preference | None = None, alternatives: int = 3) -> ParetoSet:
     """A ParetoSet message of the whole ``result``, paths sorted by (length, safety,
-    smoothness); smoothness in radians (the core's is in degrees)."""
+    smoothness); smoothness in radians (the core's is in degrees). Each path carries its
+    route; ``best_index`` is the result's best compromise, ``selected_index`` the path
+    ``preference`` picks (None: knee) and ``alternatives`` ``result.alternatives(alternatives)``,
+    all as indices of the sorted paths."""
     order = np.lexsort(np.asarray(result.objectives).T[::-1]).tolist()
-    msg = ParetoSet(header=header, best_index=order.index(result.best_index),
+    position = {k: i for i, k in enumerate(order)}
+    if result.best_index not in position:
+        raise ValueError(f"the result's best_index {result.best_index} is not one of its "
+                         f"{len(order)} paths")
+    routes = (np.asarray(result.routes) if len(result.routes) == len(result.paths)
+              else np.zeros(len(result.paths), dtype=np.int64))
+    msg = ParetoSet(header=header, best_index=position[result.best_index],
                     generations=int(result.generations),
                     planning_time=to_duration(result.elapsed_s))
     for k in order:
@@ -369,8 +381,38 @@ def pareto_set_msg(result: PlanResult, header: Header, *,
         item.path = path_msg(result.paths[k], header, goal_yaw)
         length, safety, smoothness = (float(v) for v in result.objectives[k])
         item.length, item.safety, item.smoothness = length, safety, math.radians(smoothness)
+        item.route = int(routes[k])
         msg.paths.append(item)
-    return msg
+    msg.alternatives = [position[k] for k in result.alternatives(alternatives)]
+    return reselect(msg, preference or parse_preference("knee"), copy=False)
+
+
+def reselect(pareto_set: ParetoSet, preference: Preference, copy: bool = True) -> ParetoSet:
+    """``pareto_set`` with ``selected_index`` = the path ``preference`` picks from its
+    objectives (:func:`objectives_of`) and ``preference`` its text. ``copy``: a new message
+    sharing the path messages (the original is left as it is); else set in place. ValueError
+    for an empty set."""
+    index = preference.select(objectives_of(pareto_set))
+    if copy:
+        pareto_set = ParetoSet(header=pareto_set.header, paths=pareto_set.paths,
+                               best_index=pareto_set.best_index,
+                               alternatives=pareto_set.alternatives,
+                               generations=pareto_set.generations,
+                               planning_time=pareto_set.planning_time)
+    pareto_set.selected_index = index
+    pareto_set.preference = preference_text(preference)
+    return pareto_set
+
+
+def keep_paths(pareto_set: ParetoSet, max_paths: int) -> list[int]:
+    """Which paths of ``pareto_set`` a client asking for at most ``max_paths`` gets (0 = all;
+    ascending indices): the core's representative subset
+    (:func:`~moea_planner.core.selection.keep_representative`: the selected path, each
+    objective's extreme, each route's best compromise, then the paths adding most
+    hypervolume)."""
+    routes = np.array([p.route for p in pareto_set.paths], dtype=np.int64)
+    return keep_representative(objectives_of(pareto_set), routes, max_paths,
+                               pareto_set.selected_index)
 
 
 def feedback_msg(progress: Progress, elapsed_s: float) -> ComputeParetoSet.Feedback:
@@ -384,13 +426,26 @@ def feedback_msg(progress: Progress, elapsed_s: float) -> ComputeParetoSet.Feedb
 
 
 def limit_paths(pareto_set: ParetoSet, max_paths: int) -> ParetoSet:
-    """A ParetoSet with at most ``max_paths`` of the paths (0 = all; see select_paths),
-    sharing the path messages of ``pareto_set``."""
-    keep = select_paths(len(pareto_set.paths), pareto_set.best_index, max_paths)
-    if len(keep) == len(pareto_set.paths):
+    """A ParetoSet with at most ``max_paths`` of the paths (0 = all; see :func:`keep_paths`),
+    sharing the path messages of ``pareto_set``; ``selected_index``, ``best_index`` and
+    ``alternatives`` index the paths kept. The selected path is always kept; the best
+    compromise is unless ``max_paths`` < 5 leaves no room for it beside the selected path
+    and the extremes: then ``best_index`` is the kept path nearest the ideal point over the
+    whole set (the best compromise's own measure). Alternatives left out are not listed."""
+    n = len(pareto_set.paths)
+    if max_paths == 0 or max_paths >= n:
         return pareto_set
+    keep = keep_paths(pareto_set, max_paths)
+    position = {k: i for i, k in enumerate(keep)}
+    best = pareto_set.best_index
+    if best not in position:
+        distance = np.linalg.norm(normalised(objectives_of(pareto_set)), axis=1)
+        best = min(keep, key=lambda k: (distance[k], k))
     return ParetoSet(header=pareto_set.header, paths=[pareto_set.paths[k] for k in keep],
-                     best_index=keep.index(pareto_set.best_index),
+                     best_index=position[best],
+                     selected_index=position[pareto_set.selected_index],
+                     preference=pareto_set.preference,
+                     alternatives=[position[k] for k in pareto_set.alternatives if k in position],
                      generations=pareto_set.generations, planning_time=pareto_set.planning_time)
 
 
@@ -404,7 +459,8 @@ def markers_msg(pareto_set: ParetoSet, colour_by: str, line_width: float,
                 ns: str = "pareto_paths") -> MarkerArray:
     """RViz markers for a ParetoSet: DELETEALL first, then one LINE_STRIP per path (id = its
     index) coloured by objective ``colour_by`` (one of OBJECTIVE_NAMES; green = best value in
-    the set, red = worst); the best compromise is three times as wide."""
+    the set, red = worst); the selected path is three times as wide, the other route
+    alternatives twice."""
     if colour_by not in OBJECTIVE_NAMES:
         raise ValueError(f"colour_by must be one of {OBJECTIVE_NAMES}, got {colour_by!r}")
     header = pareto_set.header
@@ -412,11 +468,12 @@ def markers_msg(pareto_set: ParetoSet, colour_by: str, line_width: float,
     out.markers.append(Marker(header=header, ns=ns, id=0, action=Marker.DELETEALL))
     values = np.array([getattr(p, colour_by) for p in pareto_set.paths], dtype=float)
     span = float(values.max() - values.min()) if len(values) else 0.0
+    alternatives = set(pareto_set.alternatives)
     for k, item in enumerate(pareto_set.paths):
-        best = k == pareto_set.best_index
+        width = 3.0 if k == pareto_set.selected_index else 2.0 if k in alternatives else 1.0
         marker = Marker(header=header, ns=ns, id=k, type=Marker.LINE_STRIP, action=Marker.ADD)
         marker.pose.orientation.w = 1.0
-        marker.scale.x = float(line_width * (3.0 if best else 1.0))
+        marker.scale.x = float(line_width * width)
         marker.color = _colour((values[k] - values.min()) / span if span > 0 else 0.0)
         marker.points = [p.pose.position for p in item.path.poses]   # shared, not copied
         out.markers.append(marker)

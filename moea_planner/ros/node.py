@@ -8,13 +8,16 @@ that preempts any earlier topic-started plan. With ``replan_on_change``, a chang
 obstacles replans the last ``goal_pose`` goal, warm-started from its previous set.
 
 Outputs after every successful plan: ``~/pareto_set`` (ParetoSet, transient_local),
-``~/pareto_paths`` (each path as nav_msgs/Path, in order, one shared stamp), ``plan`` (best
-compromise, transient_local) and ``~/markers`` (MarkerArray, DELETEALL first), all lifecycle
-publishers (silent unless active).
+``~/pareto_paths`` (each path as nav_msgs/Path, in order, one shared stamp), ``plan`` (the
+selected path: the request's preference, else the ``selection`` parameter; transient_local)
+and ``~/markers`` (MarkerArray, DELETEALL first), all lifecycle publishers (silent unless
+active).
 
 Requests: the action ``~/compute_pareto_set`` (moea_planner_interfaces/ComputeParetoSet:
 feedback after generations, cancel, a new goal preempts the running one, as Nav2's planner
-server) and the services ``~/plan`` (PlanParetoSet) and ``~/get_plan`` (nav_msgs/GetPlan).
+server) and the services ``~/plan`` (PlanParetoSet), ``~/get_plan`` (nav_msgs/GetPlan) and
+``~/select`` (SelectPath: select another path of the last published set by a preference,
+without replanning; republishes ``~/pareto_set``, ``plan`` and ``~/markers``).
 
 Lifecycle (rclpy.lifecycle, ros2/demos lifecycle_py): ``configure`` declares and validates
 the parameters, starts the worker and creates every topic, service and the action;
@@ -27,11 +30,13 @@ map preparation and the MOEA, one job at a time, and never touches rclpy. Topic 
 services and action goals all become :class:`~moea_planner.ros.worker.PlanJob` objects on
 its one queue. What it reports (progress, finished jobs, maps ready) comes back on one queue
 and one guard condition, whose callback (default callback group) logs each outcome, sends
-the action feedback and publishes the results: the one place that publishes. A service or
-action callback (their own reentrant group, so a bad request is answered at once even while
-others wait) blocks on its job until the worker finishes it, or until the job's budget or a
-cancel request has passed (then it ends the job itself), so no request can outlast its budget
-by more than a few milliseconds. Exceptions inside any callback are logged with their
+the action feedback and publishes the results through :meth:`PlannerNode._publish`, the one
+place that publishes; ``~/select`` (default group too, so never at the same time) republishes
+through it. A service or action callback (their own reentrant group, so a bad request is
+answered at once even while others wait) blocks on its job until the worker finishes it, or
+until the job's budget or a cancel request has passed (then it ends the job itself), so no
+request can outlast its budget by more than a few milliseconds. ``~/select`` never waits, so
+it is answered while a plan runs. Exceptions inside any callback are logged with their
 traceback and never reach the executor; a request they interrupt is still answered
 (UNKNOWN, or an empty path for ``~/get_plan``).
 """
@@ -50,7 +55,7 @@ from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from moea_planner_interfaces.action import ComputeParetoSet
 from moea_planner_interfaces.msg import ParetoSet
-from moea_planner_interfaces.srv import PlanParetoSet
+from moea_planner_interfaces.srv import PlanParetoSet, SelectPath
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 import numpy as np
@@ -67,11 +72,11 @@ import shapely
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from ..core import ConfigError, OBJECTIVE_NAMES, Planner
+from ..core import ConfigError, OBJECTIVE_NAMES, PlanResult, Planner
 from .conversions import (ERROR_NAMES, InputError, MarkerObstacles, NodeInactive, PlanCancelled,
                           PlanTimeout, check_budget, check_preference, error_code, feedback_msg,
                           grid_from_msg, limit_paths, markers_msg, pareto_set_msg, pose_xy,
-                          yaw_of)
+                          reselect, yaw_of)
 from .params import SPECS, ParameterGate, declare
 from .worker import (JobFinished, JobProgress, MapFailed, MapInputs, MapReady, PlanJob,
                      PlannerWorker, clock)
@@ -111,12 +116,13 @@ class StandingGoal:
     """The last goal_pose goal: replanned when the map changes (``replan_on_change``).
 
     Attributes:
-        goal: (2,) metres. yaw: radians. paths: the last set found for it (warm start).
+        goal: (2,) metres. yaw: radians. previous: the last result found for it (the warm
+        start: its paths and, from its objectives, their clearances), None before the first.
     """
 
     goal: np.ndarray
     yaw: float
-    paths: tuple = ()
+    previous: PlanResult | None = None
 
 
 class PlannerNode(LifecycleNode):
@@ -150,6 +156,9 @@ class PlannerNode(LifecycleNode):
         self._standing: StandingGoal | None = None
         self._goal_jobs: dict[bytes, PlanJob] = {}
         self._requests = _InFlight()
+        # The last published ParetoSet (whole, as on ~/pareto_set): what ~/select selects
+        # from. Read and written only in the default callback group.
+        self._last_set: ParetoSet | None = None
         # What configure creates and cleanup destroys.
         self._events_guard = None
         self._outputs: tuple = ()
@@ -190,8 +199,8 @@ class PlannerNode(LifecycleNode):
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = True
-        self.get_logger().info("active: serving ~/compute_pareto_set, ~/plan, ~/get_plan and "
-                               "goal_pose")
+        self.get_logger().info("active: serving ~/compute_pareto_set, ~/plan, ~/get_plan, "
+                               "~/select and goal_pose")
         return super().on_activate(state)      # enables the lifecycle publishers
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -251,6 +260,11 @@ class PlannerNode(LifecycleNode):
             self.create_service(GetPlan, "~/get_plan",
                                 self._request(self._on_get_plan, self._get_plan_failed),
                                 qos_profile=SERVICE_QOS, callback_group=requests),
+            # ~/select never blocks and publishes: the default group, with the worker
+            # events' callback (so the two never publish at the same time).
+            self.create_service(SelectPath, "~/select",
+                                self._request(self._on_select, self._select_failed),
+                                qos_profile=SERVICE_QOS),
         )
         # Goal and cancel requests in arrival order (a mutually exclusive group; their
         # callbacks never block): the newer goal is the one that preempts. The execute
@@ -284,6 +298,7 @@ class PlannerNode(LifecycleNode):
         if self._events_guard is not None:
             self.destroy_guard_condition(self._events_guard)
         self._request_services = self._inputs_subscriptions = self._outputs = ()
+        self._last_set = None
         self._events_guard = None
         with self._lock:
             self._inputs, self._obstacles = MapInputs(), MarkerObstacles()
@@ -370,11 +385,12 @@ class PlannerNode(LifecycleNode):
                 and standing is not None and start is not None):
             return
         job = PlanJob(start=start, goal=standing.goal, goal_yaw=standing.yaw, settings=settings,
-                      origin="replan", lane="topic", initial_paths=standing.paths,
+                      origin="replan", lane="topic", initial_paths=standing.previous,
                       report_progress=self._debug())
+        warm = (f"warm-started from {len(standing.previous.paths)} paths"
+                if standing.previous is not None else "cold (no earlier set)")
         self.get_logger().info(f"plan {job.job_id} (replan): the map changed; replanning goal "
-                               f"({standing.goal[0]:g}, {standing.goal[1]:g}) warm-started from "
-                               f"{len(standing.paths)} paths")
+                               f"({standing.goal[0]:g}, {standing.goal[1]:g}) {warm}")
         self.worker.submit(job)
 
     def _set_start(self, pose_stamped: PoseStamped, topic: str) -> None:
@@ -417,7 +433,8 @@ class PlannerNode(LifecycleNode):
                      max_planning_time: float = 0.0, preference: str = "") -> PlanJob:
         """A job for a request; already finished with the error if it cannot be planned
         (shutting down, not active, wrong frame, non-finite value, bad budget or preference,
-        no start known). ``start`` None: the latest start received."""
+        no start known). ``start`` None: the latest start received; ``preference`` "": the
+        ``selection`` parameter."""
         received = clock()
         settings = self.gate.settings
         try:
@@ -429,7 +446,7 @@ class PlannerNode(LifecycleNode):
             frame = settings.frame_id
             goal_xy = pose_xy(goal, frame, "goal_pose" if origin == "topic" else "request goal")
             budget = check_budget(max_planning_time)
-            check_preference(preference)
+            chosen = check_preference(preference, settings.selection)
             with self._lock:
                 latest = self._start
             if start is not None:
@@ -446,7 +463,7 @@ class PlannerNode(LifecycleNode):
             return job
         return PlanJob(start=start_xy, goal=goal_xy, goal_yaw=yaw_of(goal.pose.orientation),
                        settings=settings, origin=origin, lane=lane, max_planning_time=budget,
-                       max_paths=max_paths, received=received,
+                       max_paths=max_paths, preference=chosen, received=received,
                        report_progress=origin == "action" or self._debug())
 
     def _run(self, job: PlanJob) -> PlanJob:
@@ -487,15 +504,19 @@ class PlannerNode(LifecycleNode):
         return limit_paths(self._message_of(job), job.max_paths), Result.NONE, ""
 
     def _message_of(self, job: PlanJob) -> ParetoSet:
-        """The job's ParetoSet, built once (for the answer and for the topics)."""
-        return job.memo("pareto_set", lambda: pareto_set_msg(job.result, self._header(),
-                                                             goal_yaw=job.goal_yaw))
+        """The job's whole ParetoSet, its path selected by the job's preference, built once
+        (for the answer and for the topics; never modified afterwards)."""
+        return job.memo("pareto_set", lambda: pareto_set_msg(
+            job.result, self._header(), goal_yaw=job.goal_yaw,
+            preference=job.preference or job.settings.selection,
+            alternatives=job.settings.alternatives))
 
     def _on_plan(self, request: PlanParetoSet.Request,
                  response: PlanParetoSet.Response) -> PlanParetoSet.Response:
         job = self._run(self._request_job(
             "service", request.start if request.use_start else None, request.goal,
-            max_paths=request.max_paths, max_planning_time=request.max_planning_time))
+            max_paths=request.max_paths, max_planning_time=request.max_planning_time,
+            preference=request.preference))
         response.pareto_set, response.error_code, response.error_msg = self._answer(job)
         return response
 
@@ -505,7 +526,41 @@ class PlannerNode(LifecycleNode):
         response.plan.header = self._header()
         if job.error is None:
             pareto = self._message_of(job)
-            response.plan = pareto.paths[pareto.best_index].path
+            response.plan = pareto.paths[pareto.selected_index].path
+        return response
+
+    def _on_select(self, request: SelectPath.Request,
+                   response: SelectPath.Response) -> SelectPath.Response:
+        """Select a path of the last published set by a preference, without replanning;
+        republish ~/pareto_set, plan and ~/markers with it (default group: never waits)."""
+        Codes = SelectPath.Response
+        last, problem = self._last_set, None
+        if not self._active:
+            problem = (Codes.INACTIVE, "inactive: the planner is not active (lifecycle state "
+                                       "inactive or unconfigured): activate it to select")
+        else:
+            try:
+                preference = check_preference(request.preference, self.gate.settings.selection)
+            except InputError as exc:
+                problem = (Codes.INVALID_REQUEST, f"invalid request: {exc}")
+            else:
+                if last is None:
+                    problem = (Codes.NO_SET, "no set: no Pareto set has been published yet "
+                                             "(since start-up or the last cleanup): plan first")
+        if problem is not None:
+            response.error_code, response.error_msg = problem
+            self.get_logger().warning(f"select {request.preference!r} refused: {problem[1]}")
+            return response
+        pareto = reselect(last, preference)
+        self._publish(pareto, self.gate.settings.marker_colour_by, paths=False)
+        k = pareto.selected_index
+        chosen = pareto.paths[k]
+        response.index, response.path = k, chosen
+        self.get_logger().info(
+            f"select '{pareto.preference}': path {k} of {len(pareto.paths)} (length "
+            f"{chosen.length:.4g} m, safety {chosen.safety:.4g} m, smoothness "
+            f"{math.degrees(chosen.smoothness):.4g} deg, route {chosen.route}); republished "
+            "~/pareto_set, plan and ~/markers")
         return response
 
     def _accept_goal(self, goal_handle) -> None:
@@ -588,6 +643,13 @@ class PlannerNode(LifecycleNode):
         response.error_code, response.error_msg = error_code(exc)
         return response
 
+    def _select_failed(self, exc: Exception, *args) -> SelectPath.Response:
+        """The ~/select response after an unexpected exception (UNKNOWN, with its text)."""
+        response = SelectPath.Response()
+        response.error_code = SelectPath.Response.UNKNOWN
+        response.error_msg = error_code(exc)[1]
+        return response
+
     def _get_plan_failed(self, exc: Exception, *args) -> GetPlan.Response:
         """The ~/get_plan response after an unexpected exception: an empty plan."""
         response = GetPlan.Response()
@@ -662,8 +724,8 @@ class PlannerNode(LifecycleNode):
             with self._lock:
                 standing = self._standing
                 if standing is not None and np.array_equal(standing.goal, job.goal):
-                    standing.paths = tuple(job.result.paths)
-        self._publish(job)
+                    standing.previous = job.result
+        self._publish(self._message_of(job), job.settings.marker_colour_by)
 
     def _log_map_ready(self, event: MapReady) -> None:
         parts = ", ".join(f"{name} {seconds:.3f} s" for name, seconds in event.seconds.items())
@@ -693,15 +755,18 @@ class PlannerNode(LifecycleNode):
                  f"{best['length']:.4g} m, safety {best['safety']:.4g} m, smoothness "
                  f"{best['smoothness']:.4g} deg")
 
-    def _publish(self, job: PlanJob) -> None:
-        """Publish one result on every output topic: the node's only publishing."""
-        pareto = self._message_of(job)
-        markers = markers_msg(pareto, job.settings.marker_colour_by, self._line_width())
+    def _publish(self, pareto: ParetoSet, colour_by: str, paths: bool = True) -> None:
+        """Publish a whole set on the output topics and keep it for ~/select: the node's only
+        publishing (default group). ``colour_by``: the markers' objective. ``paths`` False
+        (a re-selection of the same paths): not on ~/pareto_paths again."""
+        markers = markers_msg(pareto, colour_by, self._line_width())
         self._pub_set.publish(pareto)
-        for item in pareto.paths:
-            self._pub_paths.publish(item.path)
-        self._pub_plan.publish(pareto.paths[pareto.best_index].path)
+        if paths:
+            for item in pareto.paths:
+                self._pub_paths.publish(item.path)
+        self._pub_plan.publish(pareto.paths[pareto.selected_index].path)
         self._pub_markers.publish(markers)
+        self._last_set = pareto
 
     def _line_width(self) -> float:
         """Marker line width: 0.4 % of the workspace diagonal, metres."""

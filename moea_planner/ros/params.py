@@ -28,7 +28,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..core import OBJECTIVE_NAMES, ConfigError, PlannerConfig
-from ..core.config import SAFEST_SEEDS, SIZE_LIMITS
+from ..core.config import SAFEST_SEEDS, SAFETY_MEASURES, SIZE_LIMITS
+from ..core.selection import PREFERENCE_FORMS, Preference, parse_preference
 
 _INT_MAX = 2**31 - 1
 
@@ -68,7 +69,8 @@ def _probability(op: str, default: float, what: str) -> ParamSpec:
                      "generation (paper §4.2-4.7)", field=f"p_{op}", range=(0.0, 1.0))
 
 
-#: Every parameter of the node; defaults = the paper's (Xue & Sun 2018, §4.8).
+#: Every parameter of the node; defaults = the paper's (Xue & Sun 2018, §4.8), except where a
+#: description says "beyond the paper" (safety_measure's default is corridor: see README).
 PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("population_size", 80, "NP: individuals in the population",
               field="population_size", range=(1, SIZE_LIMITS["population_size"])),
@@ -110,6 +112,21 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("safety_bottleneck_only", False,
               "beyond the paper: the safety operator refines only the segments that set the "
               "path's clearance (paper: every segment, false)", field="safety_bottleneck_only"),
+    ParamSpec("safety_measure", "corridor",
+              "beyond the paper: how the safety objective measures clearance: corridor (the "
+              "least clearance outside the zones of radius endpoint_zone round start and "
+              "goal: robots start and stop near walls, and on real maps the paper's measure "
+              "ties every path at the endpoints' clearance) or path (paper eq. 3: the least "
+              "clearance over the whole path)", field="safety",
+              constraints="one of: " + ", ".join(SAFETY_MEASURES)),
+    ParamSpec("endpoint_zone", 1.0,
+              "radius of the zones round start and goal that corridor safety leaves out, "
+              "metres (at most a quarter of the start-goal distance is used); ignored by "
+              "safety_measure path", field="endpoint_zone", constraints="finite, >= 0"),
+    ParamSpec("route_seeds", 2,
+              "beyond the paper: shortest paths of other routes (homotopy classes) added to "
+              "the initial population, found by blocking the corridors of those found before; "
+              "0 = none", field="route_seeds", range=(0, SIZE_LIMITS["route_seeds"])),
     ParamSpec("max_planning_time", 0.0,
               "wall-time budget of one plan, seconds; 0 = unlimited (generations only)",
               field="max_planning_time", range=(0.0, 86400.0)),
@@ -136,6 +153,15 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               "shortest interval between two feedback messages of a ~/compute_pareto_set "
               "goal, seconds (feedback follows a generation); 0 = after every generation",
               range=(0.0, 3600.0)),
+    ParamSpec("selection", "knee",
+              "which path of a set is selected (ParetoSet.selected_index, published on plan, "
+              "returned by ~/get_plan) for goal_pose plans and requests with an empty "
+              "preference: knee (the paper's best compromise) | shortest | safest | smoothest "
+              "| weights:a,b,c | min-clearance:X | max-length:X (X in metres)",
+              constraints="a preference: " + " | ".join(PREFERENCE_FORMS)),
+    ParamSpec("alternatives", 3,
+              "how many route alternatives (each route's best compromise, best first) a "
+              "ParetoSet lists; 0 = none", range=(0, _INT_MAX)),
     ParamSpec("replan_on_change", True,
               "when the map or the obstacles change while the last goal_pose goal stands, "
               "replan it warm-started from the previous set and republish"),
@@ -146,6 +172,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in PARAMETERS}
+
+#: The default preference (the paper's best compromise).
+KNEE = parse_preference("knee", field="selection")
 
 
 @dataclass(frozen=True)
@@ -161,6 +190,9 @@ class NodeSettings:
         plan_on_goal: plan when a goal arrives. marker_colour_by: an OBJECTIVE_NAMES entry.
         feedback_period: seconds between action feedback messages (0 = every generation).
         replan_on_change: replan the standing goal_pose goal when the map changes.
+        selection: the preference (parsed ``selection`` parameter) for goal_pose plans and
+            requests whose preference is empty.
+        alternatives: route alternatives a ParetoSet lists (>= 0).
     """
 
     config: PlannerConfig
@@ -174,6 +206,8 @@ class NodeSettings:
     marker_colour_by: str
     feedback_period: float = 0.1
     replan_on_change: bool = True
+    selection: Preference = KNEE
+    alternatives: int = 3
 
     @property
     def rng_seed(self) -> int | None:
@@ -221,6 +255,10 @@ def settings_from_values(values: Mapping[str, object]) -> NodeSettings:
     if v["marker_colour_by"] not in OBJECTIVE_NAMES:
         raise ConfigError("marker_colour_by", v["marker_colour_by"],
                           f"must be one of {', '.join(OBJECTIVE_NAMES)}")
+    selection = parse_preference(v["selection"], field="selection")   # ConfigError naming it
+    alternatives = v["alternatives"]
+    if isinstance(alternatives, bool) or not isinstance(alternatives, int) or alternatives < 0:
+        raise ConfigError("alternatives", alternatives, "must be an integer >= 0")
     workspace = tuple(float(x) for x in v["workspace"])
     if len(workspace) != 4 or not all(math.isfinite(x) for x in workspace):
         raise ConfigError("workspace", list(workspace), "must be 4 finite numbers "
@@ -235,7 +273,8 @@ def settings_from_values(values: Mapping[str, object]) -> NodeSettings:
                         plan_on_goal=bool(v["plan_on_goal"]),
                         marker_colour_by=v["marker_colour_by"],
                         feedback_period=float(v["feedback_period"]),
-                        replan_on_change=bool(v["replan_on_change"]))
+                        replan_on_change=bool(v["replan_on_change"]),
+                        selection=selection, alternatives=alternatives)
 
 
 class _Shown(str):

@@ -47,6 +47,7 @@ from shapely.geometry import box
 from ..core import Planner, PlanResult, Progress, World, prepare_world
 from ..core.occupancy import grid_world
 from ..core.result import STOP_CANCELLED, STOP_TIME_BUDGET
+from ..core.selection import Preference
 from ..core.termination import (AnyOf, Cancellation, Interrupted, MaxGenerations,
                                 Termination)
 from .conversions import GridData, NoMapError, PlanCancelled, PlanTimeout
@@ -88,7 +89,10 @@ class PlanJob:
         lane: preemption lane ("topic", "action") or None (never preempted).
         max_planning_time: seconds, overrides the parameter if > 0.
         max_paths: paths to return to the client (0 = all); the worker ignores it.
-        initial_paths: warm start, paths of an earlier plan ((N, 2) arrays).
+        preference: the parsed preference that selects the published path (None = the
+            settings' ``selection``); the worker ignores it.
+        initial_paths: warm start, an earlier plan's result (its paths and their
+            clearances), or None.
         report_progress: post a JobProgress after every generation.
         received: arrival time (:data:`clock`); the budget counts from here.
         result / error: exactly one is set once ``done`` is set.
@@ -103,7 +107,8 @@ class PlanJob:
     lane: str | None = None
     max_planning_time: float = 0.0
     max_paths: int = 0
-    initial_paths: tuple = ()
+    preference: Preference | None = None
+    initial_paths: PlanResult | None = None
     report_progress: bool = False
     received: float = field(default_factory=clock)
     job_id: int = field(default_factory=lambda: next(_job_ids))
@@ -515,7 +520,7 @@ class PlannerWorker:
         termination = AnyOf([MaxGenerations(config.generations), Cancellation(job.cancel.is_set),
                              _Deadline(job.deadline)])
         planner = self._planner(world, job.start, job.goal, config, rng=job.settings.rng_seed,
-                                termination=termination, initial_paths=list(job.initial_paths))
+                                termination=termination, initial_paths=job.initial_paths)
         while planner.has_next():
             before = planner.generation
             planner.step()
