@@ -365,8 +365,8 @@ def split_points(batch: PathBatch, k: np.ndarray, first: np.ndarray,
                  second: np.ndarray) -> PathBatch:
     """Replace rotation point k[b] of every row b by the two points first[b], second[b]
     (the smoothness operator's edit), exactly as :func:`splice` would with point k moved to
-    ``first`` and ``second`` inserted after it, in ~40 % of its time (0.2 ms against 0.55 ms
-    per call on potholes E's batches).
+    ``first`` and ``second`` inserted after it, but with one shifted copy instead of
+    splice's general gather.
 
     k (B,) int in [1, counts − 2]; first, second (B, 2) map units. Output row b has
     counts[b] + 1 points; its segments k−1, k, k+1 (ending or starting at a new point) get
@@ -513,7 +513,8 @@ def _derived_bounds(batch: PathBatch, b: np.ndarray, s: np.ndarray, p0: np.ndarr
 
 def points_differ(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Whether points p[..., :] and q[..., :] (..., 2) differ, (...) bool: ``(p != q).any(-1)``
-    without its reduction over a length-2 axis (~15 µs against ~2 µs per thousand points)."""
+    without its reduction over a length-2 axis (NumPy's reduction machinery costs far more
+    than the two comparisons it combines)."""
     differ = p != q
     return differ[..., 0] | differ[..., 1]
 

@@ -55,9 +55,8 @@ class PlannerConfig:
             clearance grid of 20 × 20 cells, refined until feasible) or ``"widest"`` (beyond the
             paper: the shortest path inside the free space eroded by the largest clearance
             that still joins start and goal, within about 2.5 % of the best clearance possible).
-            Default ``"widest"``: ``benchmarks/bench_core.py`` against ``--safest-seed grid``
-            shows it wins (best clearance ≥ 96 % of the achievable instead of 52–100 %, higher
-            hypervolume); docs/performance.md has the figures.
+            Default ``"widest"``: ``benchmarks/bench_core.py --safest-seed grid`` shows the
+            grid seed losing clearance and hypervolume (docs/performance.md).
         safety_bottleneck_only: beyond the paper — the safety operator refines only the
             segments that set the path's clearance instead of every segment (paper: every
             segment, False). Faster but a slightly lower hypervolume (``bench_core.py

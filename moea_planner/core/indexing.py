@@ -1,10 +1,9 @@
 """Gathers and scatters on padded batch arrays (B, K, ...) through one flat index.
 
 NumPy's advanced indexing with two index arrays into an array with a trailing axis
-(``points[b, j]`` on (B, K, 2)) goes through its general multi-index iterator: about 15 µs for
-a thousand rows on this project's machine. The same rows through one flat index cost about
-2 µs (``np.take`` on the (B·K, 2) view; a complex128 view makes a point pair one element for
-scattering). The operators gather and scatter like this dozens of times per generation, so
+(``points[b, j]`` on (B, K, 2)) goes through its general multi-index iterator, several
+times slower than the same rows through one flat index (``np.take`` on the (B·K, 2) view; a
+complex128 view makes a point pair one element for scattering). The operators gather and scatter like this dozens of times per generation, so
 the hot paths use these helpers. All of them accept index arrays of any (matching) shape.
 """
 from __future__ import annotations

@@ -88,6 +88,6 @@ def batch_length_smoothness(points: np.ndarray, counts: np.ndarray) -> tuple[np.
     n_rotation = counts - 2
     total = angles.sum(axis=1)
     # No rotation point: every angle is padding, so total is 0 and 0 / 1 gives the 0 of eq. 5
-    # (np.divide's where= costs ~10 µs per call here).
+    # (cheaper than np.divide's where=, whose masked loop is slow on these small arrays).
     smooth = total / np.maximum(n_rotation, 1)
     return length, smooth

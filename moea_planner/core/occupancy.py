@@ -51,9 +51,8 @@ _LEFT_CELL = np.array([[0, 0], [0, -1], [-1, -1], [-1, 0]], dtype=np.int64)
 #: Switches of the saddle pairing before the per-ring fallback takes over (see _segments_and_cycles).
 _BULK_SWITCH_ROUNDS = 4
 #: How far (in cells) inflated grid obstacles may grow when their outlines are simplified
-#: (``grid_world(..., simplify=True)``): on Nav2's depot map with a 0.2 m robot radius a
-#: quarter cell drops 14 % of the free space's vertices and half a cell 25 %, for about the
-#: same plan time (a fifth less than exact).
+#: (``grid_world(..., simplify=True)``): a quarter cell already removes most of the
+#: staircase vertices that simplification can, and costs every clearance only that much.
 SIMPLIFY_CELLS = 0.25
 #: Largest grid accepted, cells: 8000 x 8000, a 400 m square at 5 cm, four times the
 #: 4000 x 4000 benchmark grids and well above real SLAM maps. Tracing and the World need
@@ -111,8 +110,8 @@ def grid_world(data: np.ndarray, resolution: float, origin: Sequence[float] = (0
             cell (:data:`SIMPLIFY_CELLS`) so that their outlines need fewer vertices
             (``World(..., simplify=)``; they never shrink, so paths stay clear of every cell by
             the robot radius). Off by default: the quarter cell is taken off every clearance,
-            7 % of the best clearance possible between tb3_world's pillars, for ~15 % fewer
-            vertices and plans up to a fifth faster on depot (docs/performance.md).
+            which matters in narrow passages more than the fewer vertices speed plans up
+            (docs/performance.md).
 
     Returns:
         A World whose border is the grid's rectangle (rotated by ``yaw``) and whose obstacles

@@ -361,8 +361,7 @@ def _move_ok(world: World, here: np.ndarray, cand: np.ndarray, before: np.ndarra
     (two covered segments also prove their common point free). With ``point_test`` the
     candidate points are tested first and only the free ones' segments go to ``covers``: that
     pays for the shrink steps of points that already failed (a point on an obstacle's edge
-    moving into it), not for first moves (on potholes E only ~3 % of them lie inside an
-    obstacle)."""
+    moving into it), not for first moves (few of them land inside an obstacle)."""
     ok = limit > _norms(cand - here)
     exact = np.flatnonzero(~ok)
     if point_test and len(exact):

@@ -4,8 +4,8 @@ The non-dominated filter works on bitsets: for each objective, sorting once give
 point, the set of points no worse than it in that objective as a prefix of the sorted order,
 i.e. one row of a cumulative-OR table of 64-bit words. Intersecting the rows of the three
 objectives gives the points that weakly dominate it, in O(M · M/64) word operations after
-the sorts instead of O(M²) comparisons: a few hundred microseconds for the repository's
-~600 points (moocore's C code, which only the benchmarks use now, is faster still).
+the sorts instead of O(M²) comparisons (moocore's C filter, which only the benchmarks use,
+is faster still).
 """
 from __future__ import annotations
 
@@ -74,7 +74,7 @@ def dominated_by(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
     dominated = no_worse.any(axis=1)
     # A reference row no worse than p dominates it unless it equals p, which needs p's first
     # objective among the reference's: only such rows (exact ties, rare) take the strict test.
-    # Float comparisons are the cost here (~15 µs per 100 × 300), boolean ops ~1 µs.
+    # Float comparisons are the cost here; the boolean ops after them are cheap.
     firsts = np.sort(reference[:, 0])
     at = np.minimum(np.searchsorted(firsts, points[:, 0]), len(firsts) - 1)
     tied = np.flatnonzero(dominated & (firsts[at] == points[:, 0]))

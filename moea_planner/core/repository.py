@@ -33,8 +33,8 @@ class Repository:
     """Bounded archive of mutually non-dominated feasible paths.
 
     The members live in ``capacity`` fixed slots of one batch: an update writes the paths that
-    join into the slots of those that left and copies nothing else (re-stacking the ~300
-    members every generation cost ~0.27 ms). Member k (k = 0 .. M-1, in the order of the
+    join into the slots of those that left and copies nothing else (re-stacking all ~300
+    members every generation would copy them all for the few that change). Member k (k = 0 .. M-1, in the order of the
     updates: survivors keep their order, newcomers follow in candidate order) sits in slot
     ``slots[k]``.
 

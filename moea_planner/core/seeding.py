@@ -46,8 +46,9 @@ _MAX_BISECTIONS = 60
 #: Cell centres per clearance query of the paper's grid seed (a few tens of milliseconds).
 _CLEARANCE_BLOCK = 16_384
 
-#: A first guess of one erosion's time per free-space vertex, on the high side (15–50 µs per
-#: vertex on Nav2's depot grid, on this project's VM).
+#: A first guess of one erosion's time per free-space vertex, seconds, on the high side (so
+#: the first erosion is not started when the budget cannot hold it); later ones reserve the
+#: longest time measured so far.
 _BUFFER_SECONDS_PER_VERTEX = 50e-6
 
 
@@ -94,8 +95,8 @@ def warm_seeding(world: World, checkpoint: Checkpoint = no_checkpoint) -> None:
         graph.check_all(checkpoint)
 
 
-#: Candidate visibility edges that map preprocessing checks all of (~15 µs each on maps with
-#: thousands of vertices); beyond, each query's A* checks only the ones it needs.
+#: Candidate visibility edges that map preprocessing checks all of (each is a GEOS predicate
+#: against the whole boundary); beyond, each query's A* checks only the ones it needs.
 _CHECK_ALL_UP_TO = 20_000
 
 

@@ -149,7 +149,7 @@ def representative(objectives: np.ndarray, count: int, first: list[int] = ()) ->
     submodular), so a gain computed earlier bounds it from above; only the rows on top of
     the heap of bounds are recomputed, a few at a time, and a row is chosen once its gain,
     fresh for the rows chosen so far, is on top. This picks the same rows as recomputing
-    every gain at each step, in ~0.3 s instead of ~14 s for 300 rows of 300."""
+    every gain at each step, with a small fraction of the recomputations."""
     objectives = np.asarray(objectives, dtype=float).reshape(-1, 3)
     chosen: list[int] = []
     for index in first:

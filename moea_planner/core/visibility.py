@@ -7,8 +7,8 @@ itself), and each of its edges is *tangent* at both ends: the boundary's two nei
 each end lie on one side of the edge's line (Lozano-Pérez & Wesley 1979; the reduced
 visibility graph). :class:`VisibilityGraph` lists, once per map, every vertex pair of one
 connected region that is tangent at both ends: the candidate edges. Whether a candidate is
-collision-free (``World.chords_free``, the expensive part: ~10–20 µs against a boundary of
-thousands of vertices) is decided lazily and remembered per map:
+collision-free (``World.chords_free``, the expensive part: a GEOS predicate against a
+boundary of thousands of vertices) is decided lazily and remembered per map:
 
 * :meth:`VisibilityGraph.shortest_path` runs A* from the start, with the Euclidean distance
   to the goal as heuristic, over the candidates, and checks an edge when A* pops it
@@ -42,8 +42,8 @@ _CHECK_BATCH = 64
 _PAIRS_PER_BLOCK = 32_768
 
 #: Vertices up to which a graph lists every candidate pair when it is built (vectorised over
-#: all pairs: ~0.2 s for 2 300 vertices); beyond, each vertex's candidates are listed when A*
-#: first expands it, which costs O(V) per expanded vertex instead of O(V²) up front.
+#: all pairs, O(V²) time and memory up front); beyond, each vertex's candidates are listed
+#: when A* first expands it, O(V) per expanded vertex.
 _LIST_ALL_UP_TO = 4000
 
 #: Edge states.

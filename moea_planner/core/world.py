@@ -263,8 +263,9 @@ class World:
         free space."""
         if self._core is None:
             if shapely.get_num_coordinates(self.free) > _CORE_MAX_VERTICES:
-                # Eroding costs ~1.5 s at 250 000 vertices (a 4000² occupancy grid): there the
-                # visibility graph dominates anyway, and an empty core leaves covers to decide.
+                # Eroding a free space this large costs more than the core saves: its chords
+                # are few next to the visibility graph's work, and an empty core leaves
+                # covers to decide.
                 self._core = Polygon()
             else:
                 # At least a few ulps of the coordinates, or eroding by it changes nothing.
@@ -369,7 +370,8 @@ def _touching_regions(components: Sequence[Polygon]) -> tuple[np.ndarray, np.nda
     The free space comes out of GEOS's overlay noded: where two of its polygons touch, or one
     polygon's rings touch each other, the point is a vertex of both rings. So the touching
     points are the ring vertices that occur more than once (closing vertices aside), found by
-    one sort, instead of intersecting polygons (0.5–1.1 s on a 4000² occupancy grid's).
+    one sort, instead of intersecting polygons (pairwise overlays, slow on the thousands of
+    polygons of a large occupancy grid).
     Returns the connected region of each polygon (C,) int (polygons sharing a vertex are
     connected) and the touching points (P, 2), map units.
     """
@@ -414,7 +416,8 @@ def simplified_outward(polygons: Sequence[BaseGeometry], growth: float, *,
 
 def polygon_union(polygons) -> BaseGeometry:
     """Union of the obstacles. Shapely >= 2.1's disjoint_subset_union_all gives the same union
-    about 50x faster on grids of many small polygons; Shapely 2.0 (Ubuntu 24.04) falls back."""
+    and unites only the polygons that overlap, which on grids of many small disjoint polygons
+    is most of the work saved; Shapely 2.0 (Ubuntu 24.04) falls back to union_all."""
     union_all = getattr(shapely, "disjoint_subset_union_all", shapely.union_all)
     return union_all(polygons)
 

@@ -319,8 +319,8 @@ def path_msg(points: np.ndarray, header: Header, goal_yaw: float | None = None) 
     has ``goal_yaw`` (radians) if given, else the heading of the last segment. Every pose
     shares ``header``.
 
-    Built with the generated classes' setters (about 8 µs per pose; a Pareto set has up to
-    ~10^4 poses, so up to ~0.1 s, measured by benchmarks/bench_node.py against the plan).
+    Built with the generated classes' public setters; their cost per pose adds up on a set
+    of ~10^4 poses, which benchmarks/bench_node.py measures against the plan.
     """
     points = np.asarray(points, dtype=float)
     steps = np.diff(points, axis=0)
