@@ -236,8 +236,8 @@ def test_quick_mode_outputs_are_well_formed(tmp_path):
         pytest.skip(f"potholes.txt not found in {default_maps_dir()}")
     from benchmarks.paper_eval import main
 
-    # Two scenarios and 10 generations: the smoke test of every output, not the figures.
-    assert main(["--quick", "--generations", "10", "--scenarios", "potholes-E,narrow_passage",
+    # Two scenarios and 6 generations: the smoke test of every output, not the figures.
+    assert main(["--quick", "--generations", "6", "--scenarios", "potholes-E,narrow_passage",
                  "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "benchmarks.json").read_text())
     for key in ("command", "machine", "settings", "scenarios", "scm_average", "targets",

@@ -24,8 +24,8 @@ pruned ring cannot reach it, so the answers are those of the tile's whole copy b
 (pruning is bounded with a margin of 1e-9 of the map extent, far above rounding).
 Against the plain boundary the distances are always the same and the nearest points too,
 except where two rings are exactly equally near: then the tile's order decides which one
-wins. On potholes E (24 rings) the pruned copies cut the nearest-point queries' time by about
-a quarter (docs/performance.md).
+wins. Pruning pays because GEOS collects a geometry's rings once per query, so fewer rings
+mean less work per query as well as fewer candidates.
 """
 from __future__ import annotations
 
@@ -38,8 +38,8 @@ from shapely.geometry.base import BaseGeometry
 #: Segments per piece that long rings are cut into (see :func:`_pieces`).
 PIECE_SEGMENTS = 32
 
-#: Tiles per side of the map, at most. 16 × 16 won over 8 × 8 and 32 × 32 on the potholes
-#: scenarios (callgrind, docs/performance.md).
+#: Tiles per side of the map, at most: finer tiles prune more rings but cost memory and
+#: build time per map, coarser ones prune less (16 × 16 counted fewest instructions).
 MAX_TILES = 16
 
 #: Upper ends of the segment half-length classes, in tile half-diagonals; a segment longer
