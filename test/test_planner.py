@@ -317,18 +317,48 @@ def test_warm_start_on_an_unchanged_map_keeps_the_previous_front():
 def test_a_seed_that_would_overrun_the_budget_is_skipped_not_overrun(monkeypatch):
     """Checkpoint.reserve refuses an uninterruptible step (an erosion of the widest-path
     bisection) when less time is left than it needs: the planner skips that seed and goes on."""
-    from moea_planner.core import seeding, termination
+    from moea_planner.core import erosion, termination
 
-    class Tight(termination.Termination):       # never fires, but "10 µs left" all the time
+    class Tight(termination.Termination):       # one generation, with "10 µs left" all the time
         def reason(self, generation):
-            return "generations" if generation >= 2 else None
+            return "generations" if generation >= 1 else None
 
         def remaining(self):
             return 1e-5
 
     erosions = []
-    monkeypatch.setattr(seeding, "eroded_free_space",
+    monkeypatch.setattr(erosion, "eroded_free_space",
                         lambda *a, **k: erosions.append(1) or pytest.fail("erosion started"))
     result = Planner(u_world(), (1, 9), (5, 5), SMALL, rng=0, termination=Tight()).run()
-    assert erosions == [] and result.generations == 2 and len(result) >= 1
+    assert erosions == [] and result.generations == 1 and len(result) >= 1
     assert all(independent_path_free(u_world(), p) for p in result.paths)
+
+
+def test_a_generation_the_budget_cannot_hold_is_not_started(monkeypatch):
+    """Under a time budget a generation starts only when the time left exceeds the last one's
+    time (with GENERATION_MARGIN); the first generation of a later run on the same world is
+    judged by the first generation of the run before. A fake clock: each generation takes
+    0.1 s, the seeding none."""
+    from moea_planner.core import algorithm
+
+    now = [0.0]
+    generation = algorithm.Planner._generation
+
+    def slow_generation(self):
+        generation(self)
+        now[0] += 0.1
+
+    monkeypatch.setattr(algorithm.Planner, "_generation", slow_generation)
+    world = square_world()
+    budget = SMALL.replace(generations=100, max_planning_time=0.36)
+    result = Planner(world, (1, 1), (9, 9), budget, rng=0, clock=lambda: now[0]).run()
+    # 0.06 s left after three generations: a fourth (0.15 s with the margin) is not started.
+    assert result.generations == 3 and result.stop_reason == "time_budget"
+    assert result.elapsed_s == pytest.approx(0.3)
+    now[0] = 0.0
+    short = Planner(world, (1, 1), (9, 9), budget.replace(max_planning_time=0.12), rng=0,
+                    clock=lambda: now[0]).run()
+    assert short.generations == 0 and short.stop_reason == "time_budget" and len(short) >= 1
+    now[0] = 0.0                                          # without a budget nothing changes
+    free = Planner(world, (1, 1), (9, 9), SMALL, rng=0, clock=lambda: now[0]).run()
+    assert free.generations == SMALL.generations

@@ -23,6 +23,8 @@ from moea_planner.core.occupancy import grid_world
 from ros_support import (ORIGIN, RESOLUTION, TIMEOUT, HeldPlanner, blocked_samples, grid_msg,
                          plan_request, pose, poses_xy, recording_planner,
                          remote_parameter_setter, wait_until, wall_grid)
+from test_ros_select import _graph as select_graph
+from test_ros_select import _plan as plan_ok
 
 pytestmark = pytest.mark.ros
 Codes = PlanParetoSet.Response
@@ -457,3 +459,18 @@ def test_bad_requests_are_answered_at_once_while_a_plan_runs(ros_graph):
     for done, future in (running, good):
         assert done.wait(TIMEOUT) and future.result().error_code == Codes.NONE
     assert held.goals.messages == [(9.0, 9.0), (8.0, 9.0)]
+
+
+def test_a_request_budget_tells_the_planner_how_much_time_is_left(ros_graph):
+    """The node's termination reports the time left of a request's budget (so the planner
+    can refuse a step that would overrun it); without a budget there is no limit."""
+    left = []
+
+    def recording(*args, termination, **kwargs):
+        left.append(termination.remaining())
+        return Planner(*args, termination=termination, **kwargs)
+
+    _, probe = select_graph(ros_graph, recording)
+    plan_ok(probe, max_planning_time=5.0)
+    plan_ok(probe)
+    assert 0.0 < left[0] <= 5.0 and left[1] == math.inf

@@ -280,3 +280,4 @@ def test_max_paths_returns_a_representative_subset_with_its_indices(ros_graph):
                 a for a in whole.alternatives if a in keep]
             if k >= 4:
                 assert set(extremes(objs)) <= set(keep)
+

@@ -7,7 +7,10 @@ returns the current repository as a :class:`~.result.PlanResult` at any time.
 :func:`plan` is the one-call wrapper. A :class:`~.termination.Termination` (generations,
 time budget, cancel request) is checked between generations and, through a checkpoint,
 between the operator stages of a generation and inside the seeding's long loops: a run stops
-within one stage and returns what it has (the seeds count).
+within one stage and returns what it has (the seeds count). Under a time budget a generation
+is not started when the time left is less than it is expected to take (the last
+generation's time, with :data:`GENERATION_MARGIN`), since an unfinished generation is
+abandoned.
 
 Within a generation every individual is independent of the others (REP only changes at the
 generation's end), so each operator runs over the whole population at once: for operator k,
@@ -43,6 +46,10 @@ from .termination import (Checkpoint, Clock, Interrupted, Termination, WouldOver
                           default_termination)
 from .warmstart import repair_paths
 from .world import World
+
+#: Headroom on a generation's expected time before starting it under a time budget: the
+#: next generation's time varies with its paths and with the machine's load.
+GENERATION_MARGIN = 1.5
 
 ProgressCallback = Callable[[Progress], None]
 CancelCheck = Callable[[], bool]
@@ -104,6 +111,7 @@ class Planner:
         self._pop: PathBatch | None = None
         self._rep: Repository | None = None
         self._operators: tuple[Operator, ...] = ()
+        self._last_generation_s: float | None = None
         previous = initial_paths.paths if isinstance(initial_paths, PlanResult) else initial_paths
         self._initial_paths = [np.asarray(p, dtype=float).reshape(-1, 2)
                                for p in (previous or ()) if len(p) >= 2]
@@ -137,7 +145,11 @@ class Planner:
                 self._initialize()
                 if not self.has_next():
                     return
+            # A generation the budget cannot hold would be abandoned: do not start it.
+            self._checkpoint.reserve(GENERATION_MARGIN * self._generation_seconds())
+            t0 = self._clock()
             self._generation()
+            self._record_generation_seconds(self._clock() - t0)
         except Interrupted as exc:
             self.stop_reason = exc.reason
 
@@ -174,6 +186,22 @@ class Planner:
         return PlanResult(paths, objectives, best, self.generation, elapsed,
                           self.stop_reason or "", self.seed_time_s, self.evaluations,
                           self.start, self.goal, route_ids(rep.signatures[order]))
+
+    def _generation_seconds(self) -> float:
+        """How long the next generation is expected to take: the last one's time, or for the
+        first, the first generation's of the last run on this world with this population size
+        (0 when there was none: then only the checks between its stages hold the budget)."""
+        if self._last_generation_s is not None:
+            return self._last_generation_s
+        return self._first_generation_record()[0]
+
+    def _record_generation_seconds(self, seconds: float) -> None:
+        if self._last_generation_s is None:
+            self._first_generation_record()[0] = seconds
+        self._last_generation_s = seconds
+
+    def _first_generation_record(self) -> list[float]:
+        return self.world.cached(("first_generation_s", self.config.population_size), lambda: [0.0])
 
     # ------------------------------------------------------------------ §4.8 initialisation
     def _initialize(self) -> None:

@@ -19,19 +19,18 @@
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
 from .corridor import CorridorMeasure
+from .erosion import ErosionTimes
 from .errors import InvalidMapError, NoValidPathError
 from .routes import RouteSignature
 from .termination import Checkpoint, no_checkpoint
 from .visibility import VisibilityGraph
-from .world import World, polygon_union
+from .world import World
 
 
 #: Rounds of rejection sampling before sample_free_points gives up: the acceptance rate is
@@ -45,11 +44,6 @@ _MAX_BISECTIONS = 60
 
 #: Cell centres per clearance query of the paper's grid seed (a few tens of milliseconds).
 _CLEARANCE_BLOCK = 16_384
-
-#: A first guess of one erosion's time per free-space vertex, seconds, on the high side (so
-#: the first erosion is not started when the budget cannot hold it); later ones reserve the
-#: longest time measured so far.
-_BUFFER_SECONDS_PER_VERTEX = 50e-6
 
 
 def sample_free_points(world: World, rng: np.random.Generator, size: int, *,
@@ -222,7 +216,7 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
     most :data:`_MAX_BISECTIONS` steps: when even the slightest erosion separates start and
     goal, c comes out as 0); it never exceeds the clearance of start or goal. Returns
     (c, region) where region is the eroded component holding both at c·(1 − rel_tol), or None
-    when c is 0. ``checkpoint.reserve`` is called before every erosion (a
+    when c is 0. Every erosion's time is reserved with ``checkpoint`` first (a
     :class:`~.termination.Checkpoint` or :data:`~.termination.no_checkpoint`).
 
     With a corridor ``measure`` the clearance only counts outside the endpoint zones: c is the
@@ -234,10 +228,9 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     s, g = shapely.Point(start), shapely.Point(goal)
 
-    # Each erosion is one GEOS call that cannot be interrupted: before each, the checkpoint
-    # is asked to reserve as long as the longest one so far took (the first: a guess from
-    # the free space's size), so that a time budget is not overrun by one.
-    longest = [_BUFFER_SECONDS_PER_VERTEX * float(shapely.get_num_coordinates(world.free))]
+    # Each erosion is a GEOS call that cannot be interrupted: ErosionTimes reserves its
+    # predicted time first, so that a time budget is not overrun by one.
+    erosions = ErosionTimes.of(world, quad_segs)
 
     zones = None
     if measure is not None and measure.zone > 0:
@@ -245,12 +238,9 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
         zones = shapely.intersection(world.free, shapely.union_all(discs))
 
     def component(c: float):
-        checkpoint.reserve(longest[0])
-        t0 = time.perf_counter()
-        eroded = eroded_free_space(world, c, quad_segs)
+        eroded = erosions.erode(c, checkpoint)
         if zones is not None:
             eroded = eroded.union(zones)
-        longest[0] = max(longest[0], time.perf_counter() - t0)
         for part in getattr(eroded, "geoms", [eroded]):
             if part.intersects(s) and part.intersects(g):
                 return part
@@ -275,16 +265,6 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
             lo, hi = (mid, hi) if component(mid) is not None else (lo, mid)
     margin = lo * (1 - rel_tol)
     return lo, (component(margin) if margin > 0 else None)
-
-
-def eroded_free_space(world: World, c: float, quad_segs: int = 4):
-    """The free space eroded by ``c`` (``world.free.buffer(-c)``), computed as the border
-    eroded by c minus the obstacles dilated by c, each on its own: the same geometry, but on
-    occupancy grids' staircase outlines several times faster than eroding the whole free
-    space at once (whose offset curves intersect everywhere)."""
-    grown = shapely.buffer(np.array(world.obstacles, dtype=object), c, quad_segs=quad_segs)
-    border = world.border.buffer(-c, quad_segs=quad_segs)
-    return border.difference(polygon_union(list(grown))) if len(grown) else border
 
 
 def widest_path(world: World, start: np.ndarray, goal: np.ndarray, *,

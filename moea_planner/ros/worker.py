@@ -48,7 +48,7 @@ from ..core import Planner, PlanResult, Progress, World, prepare_world
 from ..core.occupancy import grid_world
 from ..core.result import STOP_CANCELLED, STOP_TIME_BUDGET
 from ..core.selection import Preference
-from ..core.termination import (AnyOf, Cancellation, Interrupted, MaxGenerations,
+from ..core.termination import (AnyOf, Cancellation, Checkpoint, Interrupted, MaxGenerations,
                                 Termination)
 from .conversions import GridData, NoMapError, PlanCancelled, PlanTimeout
 from .params import NodeSettings
@@ -237,6 +237,19 @@ class _Deadline(Termination):
     def reason(self, generation: int) -> str | None:
         return STOP_TIME_BUDGET if clock() >= self.deadline else None
 
+    def remaining(self) -> float:
+        return self.deadline - clock()
+
+
+class _YieldToWork(Termination):
+    """Interrupts a map preparation for a newer map, a job with a time budget, or shutdown."""
+
+    def __init__(self, worker: PlannerWorker):
+        self.worker = worker
+
+    def reason(self, generation: int) -> str | None:
+        return self.worker._preparation_yields_to()
+
 
 def build_world(inputs: MapInputs, settings: NodeSettings) -> World:
     """The World for a map snapshot: grid obstacles and marker polygons combined.
@@ -303,6 +316,7 @@ class PlannerWorker:
         self._world: World | None = None
         self._world_error: BaseException | None = None
         self._preparation: _Preparation | None = None   # not None: not fully prepared
+        self._preparation_checkpoint = Checkpoint(_YieldToWork(self))
         self._thread = threading.Thread(target=self._run, name="moea_planner_worker", daemon=True)
         self._thread.start()
 
@@ -483,12 +497,14 @@ class PlannerWorker:
             self._post(MapReady(prep.inputs, self._world, dict(prep.seconds),
                                 clock() - prep.arrived, prep.interruptions))
 
-    def _preparation_checkpoint(self) -> None:
+    def _preparation_yields_to(self) -> str | None:
+        """Why the map preparation should stop now, or None."""
         with self._cv:
             if self._stopping or self._new_map is not None:
-                raise Interrupted("superseded")
+                return "superseded"
             if any(job.budget > 0 for job in self._pending):
-                raise Interrupted("a job with a time budget is waiting")
+                return "a job with a time budget is waiting"
+        return None
 
     def _world_for(self, settings: NodeSettings) -> World:
         """The World for a job's settings (built again, unprepared, if its map settings

@@ -1,0 +1,67 @@
+"""ErosionTimes: an erosion's time predicted from the ones timed before, reserved first."""
+import numpy as np
+import pytest
+import shapely
+
+from moea_planner.core import MaxTime, World, prepare_world
+from moea_planner.core import erosion
+from moea_planner.core.erosion import (CALIBRATION_DEPTH, PREDICTION_MARGIN, ErosionTimes,
+                                       eroded_free_space)
+from moea_planner.core.termination import Checkpoint, WouldOverrun
+
+
+def boxes() -> World:
+    return World.from_coordinates([[[2, 2], [4, 2], [4, 4], [2, 4]], [[6, 5], [8, 5], [8, 8], [6, 8]]],
+                                  bounds=[0, 0, 10, 10])
+
+
+def test_erosion_equals_eroding_the_free_space_at_once():
+    world = boxes()
+    for c in (0.1, 0.5, 1.2):
+        ours, direct = eroded_free_space(world, c), world.free.buffer(-c, quad_segs=4)
+        assert ours.symmetric_difference(direct).area < 1e-9 * world.free.area
+
+
+def test_prediction_scales_the_deepest_shallower_erosion_and_is_capped_by_a_deeper_one():
+    times = ErosionTimes(boxes(), 4)
+    with pytest.raises(RuntimeError, match="calibrate"):
+        times.predict(1.0)
+    times._depths, times._seconds = [0.5, 2.0], [0.010, 0.030]
+    assert times.predict(1.0) == pytest.approx(PREDICTION_MARGIN * 0.020)     # 0.010 * 1/0.5
+    assert times.predict(1.8) == pytest.approx(PREDICTION_MARGIN * 0.030)     # capped by 2.0's
+    assert times.predict(0.25) == pytest.approx(PREDICTION_MARGIN * 0.010)    # only deeper ones
+    assert times.predict(4.0) == pytest.approx(PREDICTION_MARGIN * 0.060)
+
+
+def test_erode_calibrates_once_records_every_depth_and_lives_in_the_world():
+    world = boxes()
+    times = ErosionTimes.of(world)
+    assert ErosionTimes.of(world) is times and ErosionTimes.of(world, 16) is not times
+    times.erode(1.0)
+    assert len(times) == 2 and times._depths == sorted([CALIBRATION_DEPTH * 10, 1.0])
+    times.erode(1.0)
+    assert len(times) == 2
+    assert all(s > 0 for s in times._seconds)
+
+
+def test_an_erosion_predicted_to_overrun_the_budget_is_refused_before_it_starts(monkeypatch):
+    world = boxes()
+    times = ErosionTimes.of(world)
+    times._depths, times._seconds = [0.2], [0.4]           # a slow map: 0.4 s at 0.2
+    now = [0.0]
+    budget = MaxTime(1.0, clock=lambda: now[0])
+    budget.start()
+    started = []
+    monkeypatch.setattr(erosion, "eroded_free_space", lambda *a: started.append(a) or shapely.Point())
+    times.erode(0.2, Checkpoint(budget))                    # 0.6 s predicted, 1 s left
+    assert len(started) == 1
+    with pytest.raises(WouldOverrun) as info:               # 1.2 s predicted at 0.4
+        times.erode(0.4, Checkpoint(budget))
+    assert info.value.needed == pytest.approx(PREDICTION_MARGIN * 0.8) and len(started) == 1
+
+
+def test_preparation_calibrates_the_world_a_plan_will_erode():
+    world = boxes()
+    done = prepare_world(world)
+    assert "erosion timing" in done.seconds and len(ErosionTimes.of(world)) == 1
+    assert np.isfinite(ErosionTimes.of(world).predict(3.0))
