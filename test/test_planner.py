@@ -329,9 +329,21 @@ def test_a_seed_that_would_overrun_the_budget_is_skipped_not_overrun(monkeypatch
     erosions = []
     monkeypatch.setattr(erosion, "eroded_free_space",
                         lambda *a, **k: erosions.append(1) or pytest.fail("erosion started"))
-    result = Planner(u_world(), (1, 9), (5, 5), SMALL, rng=0, termination=Tight()).run()
+    world = u_world()
+    world.tiled_boundary()      # built: so the population's evaluation is not refused too
+    result = Planner(world, (1, 9), (5, 5), SMALL, rng=0, termination=Tight()).run()
     assert erosions == [] and result.generations == 1 and len(result) >= 1
     assert all(independent_path_free(u_world(), p) for p in result.paths)
+
+    # Unbuilt, the boundary tiles (one uninterruptible step) are not started either: the
+    # run stops with its seeds, evaluated against the plain boundary.
+    world = u_world()
+    result = Planner(world, (1, 9), (5, 5), SMALL, rng=0, termination=Tight()).run()
+    assert result.generations == 0 and result.stop_reason == "time_budget" and len(result) >= 1
+    assert not world.is_cached("tiled_boundary")
+    for path, objectives in zip(result.paths, result.objectives):
+        assert independent_path_free(world, path)
+        assert objectives == pytest.approx(evaluate_path(world, path), rel=1e-12)
 
 
 def test_a_generation_the_budget_cannot_hold_is_not_started(monkeypatch):

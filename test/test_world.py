@@ -317,3 +317,17 @@ def test_an_obstacle_touching_the_border_at_a_point_is_a_pinch_of_one_region():
     assert len(world.components) == 1
     np.testing.assert_array_equal(world.pinches, [[5, 10]])
     np.testing.assert_allclose(shortest_path(world, (3, 9), (7, 9)), [[3, 9], [5, 10], [7, 9]])
+
+
+def test_small_nearest_point_queries_before_the_tiles_exist_use_the_plain_boundary():
+    from moea_planner.core.world import UNTILED_QUERY_SEGMENTS
+    world = World.from_coordinates([[[2, 2], [4, 2], [4, 4], [2, 4]], [[6, 5], [8, 5], [8, 8], [6, 8]]],
+                                   bounds=[0, 0, 10, 10])
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(0, 10, (2, UNTILED_QUERY_SEGMENTS, 2))
+    _, plain = world.critical_points(a, b)
+    assert not world.is_cached("tiled_boundary")
+    np.testing.assert_allclose(plain, world.segment_clearance(a, b), rtol=1e-12)
+    _, tiled = world.critical_points(np.vstack([a, a[:1]]), np.vstack([b, b[:1]]))  # one more
+    assert world.is_cached("tiled_boundary")
+    np.testing.assert_array_equal(tiled[:-1], plain)

@@ -56,6 +56,11 @@ MAX_COORDINATES = 1_000_000
 MAX_PRUNED_COORDINATES = 2_000_000
 
 
+#: A guess of the build time per boundary vertex, seconds, on the high side: a planner under
+#: a time budget does not start the build (one uninterruptible step) when less time is left.
+BUILD_SECONDS_PER_VERTEX = 60e-6
+
+
 class TiledBoundary:
     """Per-tile copies of ``boundary`` (a LineString or MultiLineString) over ``bounds``
     ``(xmin, ymin, xmax, ymax)``, map units, and their pruned versions per tile and segment

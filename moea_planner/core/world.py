@@ -42,6 +42,12 @@ from .errors import (
     format_point,
 )
 
+#: Nearest-point queries of at most this many segments made before the boundary's tiles
+#: exist use the plain boundary (a few milliseconds) rather than build the tiles (one
+#: uninterruptible step of 0.1-0.2 s on an occupancy grid): a run stopped by its budget
+#: before its population was evaluated still evaluates its seeds within the budget.
+UNTILED_QUERY_SEGMENTS = 256
+
 #: Segments per quarter circle used for the robot-radius Minkowski sum. GEOS fills the turn θ
 #: at a corner with round(θ / (π / 8)) chords (none below π / 16), so one chord can span up to
 #: 1.5 quanta (33.75°) where θ falls between quanta; the buffer distance of each polygon is
@@ -225,6 +231,10 @@ class World:
             self._cache[key] = compute()
         return self._cache[key]
 
+    def is_cached(self, key) -> bool:
+        """Whether :meth:`cached` has computed ``key`` for this world."""
+        return key in self._cache
+
     # ------------------------------------------------------------------ queries
     @property
     def extent(self) -> np.ndarray:
@@ -299,10 +309,16 @@ class World:
 
         Each segment is measured against the boundary copy of its map tile, whose rings are
         sorted nearest first and pruned to those that could be nearest to a segment of its
-        length (:class:`~.boundary_tiles.TiledBoundary`, built on first use): the plain
-        boundary's answers, except that where two rings are exactly equally near the critical
-        point is the one towards the ring that comes first in the tile's order."""
-        lines = shapely.shortest_line(_segments(a, b), self.tiled_boundary().for_segments(a, b))
+        length (:class:`~.boundary_tiles.TiledBoundary`, built on the first query of more
+        than :data:`UNTILED_QUERY_SEGMENTS` segments; smaller queries before that use the plain
+        boundary): the plain boundary's answers, except that where two rings are exactly
+        equally near the critical point is the one towards the ring that comes first in the
+        tile's order."""
+        if len(a) <= UNTILED_QUERY_SEGMENTS and not self.is_cached("tiled_boundary"):
+            nearest_to = self.boundary
+        else:
+            nearest_to = self.tiled_boundary().for_segments(a, b)
+        lines = shapely.shortest_line(_segments(a, b), nearest_to)
         ends = shapely.get_coordinates(lines).reshape(-1, 2, 2)   # [on the segment, on the boundary]
         gap = ends[:, 1] - ends[:, 0]
         return ends[:, 0], np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
