@@ -42,6 +42,7 @@ import subprocess
 import sys
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -100,16 +101,16 @@ def plan_request() -> PlanParetoSet.Request:
     return request
 
 
-def bench_service(map_path: Path, runs: int) -> None:
-    spec = load_map(map_path)
-    xmin, ymin, xmax, ymax = spec.world.bounds
-    cmd = [sys.executable, "-m", "moea_planner.ros.node", "--ros-args",
-           "-p", f"workspace:=[{xmin}, {ymin}, {xmax}, {ymax}]", "-p", "seed:=1",
-           "--log-level", "warn"]
-    proc = subprocess.Popen(cmd, env=dict(os.environ))
+@contextmanager
+def planner_and_client(node_args: list[str], client_name: str, quiet: bool = False):
+    """Start ``planner_node`` in its own process with ``node_args`` (after ``--ros-args``) and a
+    client node spun in a thread of this one; yield (client node, stop event); tear both down."""
+    cmd = [sys.executable, "-m", "moea_planner.ros.node", "--ros-args", *node_args]
+    out = subprocess.DEVNULL if quiet else None
+    proc = subprocess.Popen(cmd, env=dict(os.environ), stdout=out, stderr=out)
     context = Context()
     rclpy.init(context=context)
-    node = rclpy.create_node("bench_node_client", context=context)
+    node = rclpy.create_node(client_name, context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     stop = threading.Event()
@@ -117,6 +118,23 @@ def bench_service(map_path: Path, runs: int) -> None:
                                                for _ in iter(stop.is_set, True)], daemon=True)
     spinner.start()
     try:
+        yield node, stop
+    finally:
+        stop.set()
+        spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+def bench_service(map_path: Path, runs: int) -> None:
+    spec = load_map(map_path)
+    xmin, ymin, xmax, ymax = spec.world.bounds
+    node_args = ["-p", f"workspace:=[{xmin}, {ymin}, {xmax}, {ymax}]", "-p", "seed:=1",
+                 "--log-level", "warn"]
+    with planner_and_client(node_args, "bench_node_client") as (node, stop):
         client = node.create_client(PlanParetoSet, "planner/plan")
         publisher = node.create_publisher(MarkerArray, "obstacles", 10)
         if not client.wait_for_service(timeout_sec=60.0):
@@ -175,14 +193,6 @@ def bench_service(map_path: Path, runs: int) -> None:
         print(f"  Pareto set sizes {sizes}; first call incl. World build from "
               f"{len(markers.markers)} markers: {first:.3f} s")
         bench_conversion(spec.world)
-    finally:
-        stop.set()
-        spinner.join()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        proc.terminate()
-        proc.wait(timeout=10)
 
 
 def bench_conversion(world, repeats: int = 5) -> None:
@@ -284,18 +294,6 @@ def bench_first_answer(maps_dir: Path, repeats: int) -> None:
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     grids = {name: occupancy_msg(maps_dir / f"{name}.yaml") for name in FIRST_ANSWER_CASES}
-    cmd = [sys.executable, "-m", "moea_planner.ros.node", "--ros-args",
-           "-p", "robot_radius:=0.2", "-p", "seed:=1"]
-    proc = subprocess.Popen(cmd, env=dict(os.environ), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    context = Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node("bench_first_answer", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    stop = threading.Event()
-    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05)
-                                               for _ in iter(stop.is_set, True)], daemon=True)
     ready_lines: list[tuple[float, str]] = []
     received: list[float] = []
 
@@ -306,10 +304,10 @@ def bench_first_answer(maps_dir: Path, repeats: int) -> None:
             ready_lines.append((time.monotonic(), m.msg))
         elif m.msg.startswith("map: "):
             received.append(time.monotonic())
-    node.create_subscription(Log, "/rosout", on_log,
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    spinner.start()
-    try:
+    node_args = ["-p", "robot_radius:=0.2", "-p", "seed:=1"]
+    with planner_and_client(node_args, "bench_first_answer", quiet=True) as (node, stop):
+        node.create_subscription(Log, "/rosout", on_log,
+                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         publisher = node.create_publisher(OccupancyGrid, "map", latched)
         client = node.create_client(PlanParetoSet, "planner/plan")
         action = ActionClient(node, ComputeParetoSet, "planner/compute_pareto_set")
@@ -385,14 +383,6 @@ def bench_first_answer(maps_dir: Path, repeats: int) -> None:
                       f"{', '.join(f'{r[7]:.3f}' for r in mine)} s; planning_time "
                       f"{', '.join(f'{r[8]:.3f}' for r in mine)} s")
         print(f"  e.g. {rows[0][6]}")
-    finally:
-        stop.set()
-        spinner.join()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        proc.terminate()
-        proc.wait(timeout=10)
 
 
 def main() -> None:

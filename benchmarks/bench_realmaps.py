@@ -628,6 +628,67 @@ def _code_version() -> str:
     return f"git {head}" + (f" + uncommitted changes to {changed} file(s) of moea_planner/" if changed else "")
 
 
+def machine() -> dict:
+    """The machine and library versions a figure was measured with."""
+    return {"node": platform.node(), "machine": platform.machine(), "cores": os.cpu_count(),
+            "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "shapely": shapely.__version__,
+            "geos": shapely.geos_version_string}
+
+
+def machine_line() -> str:
+    m = machine()
+    return (f"# machine: {m['node']} {m['machine']}, {m['cores']} cores, Python {m['python']}, "
+            f"numpy {m['numpy']}, scipy {m['scipy']}, shapely {m['shapely']} (GEOS {m['geos']})")
+
+
+def print_header(config: str) -> float:
+    """Print the machine, ``config`` (the run's settings), the code version and the machine's
+    speed; return that speed (the reference loop's seconds) for the end-of-run comparison."""
+    print(machine_line())
+    print(f"# config: {config}")
+    print(f"# code: {_code_version()}")
+    loop_s = reference_loop_s()
+    print(f"# machine speed: reference loop {loop_s:.3f} s before the runs", flush=True)
+    return loop_s
+
+
+def missing_maps(maps_dir: Path, maps: list[str]) -> str | None:
+    """The error message when ``maps_dir`` or one of the maps' YAML files is absent, else None."""
+    if not maps_dir.is_dir():
+        return (f"error: maps folder {maps_dir} not found (it holds nav2's depot.yaml and "
+                f"tb3_world.yaml; see --maps-dir)")
+    missing = [str(maps_dir / f"{m}.yaml") for m in maps if not (maps_dir / f"{m}.yaml").is_file()]
+    return f"error: map file(s) not found: {', '.join(missing)}" if missing else None
+
+
+def map_cases(maps_dir: Path, name: str, n_cases: int) -> tuple[RawGrid, list[Case], list[dict]]:
+    """A map's raw grid, its ``n_cases`` cases and their JSON form. Raises ValueError when the
+    map has too few suitable start/goal pairs."""
+    grid = read_raw_grid(maps_dir / f"{name}.yaml")
+    cases = make_cases(grid, load_map(grid.yaml_path, robot_radius=CASE_RADIUS).world, n_cases)
+    return grid, cases, [{"start": c.start, "goal": c.goal, "distance": c.distance} for c in cases]
+
+
+def print_targets(results: list[dict], markdown: bool) -> bool:
+    """Print the targets (PASS/FAIL, kind, what was measured); return whether every quality
+    target passes (the exit status)."""
+    for t in results:
+        print(f"{'-' if markdown else ' '} {'PASS' if t['pass'] else 'FAIL'}  [{t['kind']}] "
+              f"{t['target']}: {t['measured']}")
+    return all(t["pass"] for t in results if t["kind"] == "quality")
+
+
+def write_json(path: Path, argv, figures: dict) -> None:
+    """Write ``figures`` to ``path`` as JSON after the command, the machine and the code
+    version (non-finite floats as null)."""
+    doc = {"command": " ".join([Path(sys.argv[0]).name] + (sys.argv[1:] if argv is None else list(argv))),
+           "machine": machine(), "code": _code_version(), **figures}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
+    print(f"# wrote {path}")
+
+
 def _jsonable(value):
     """Replace non-finite floats (JSON has none) by None, numpy scalars by Python ones."""
     if isinstance(value, dict):
@@ -643,29 +704,36 @@ def _jsonable(value):
     return value
 
 
-# --------------------------------------------------------------------------- main
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def map_arguments(description: str, seeds_help: str) -> argparse.ArgumentParser:
+    """A parser with the options the real-map benchmarks share: the maps, seeds, cases, the
+    bottleneck references' accuracy, JSON and Markdown output."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--maps-dir", type=Path, default=DEFAULT_MAPS_DIR,
                         help="folder of depot.yaml / tb3_world.yaml (default: %(default)s)")
     parser.add_argument("--maps", nargs="+", default=None, metavar="NAME",
                         help=f"maps (YAML stems) in --maps-dir (default: {' '.join(MAP_NAMES)})")
-    parser.add_argument("--radii", nargs="+", type=float, default=None, metavar="M",
-                        help=f"robot radii, metres (default: {' '.join(map(str, DEFAULT_RADII))})")
-    parser.add_argument("--seeds", type=_positive, default=3,
-                        help="plans per case, seeds 0..S-1 (default: %(default)s, ~3 min in all; "
-                             "1: ~1.5 min)")
+    parser.add_argument("--seeds", type=_positive, default=3, help=seeds_help)
     parser.add_argument("--cases", type=_positive, default=5, help="cases per map (default: %(default)s)")
     parser.add_argument("--rel-tol", type=float, default=1e-3,
-                        help="relative tolerance of the bottleneck bisection (default: %(default)s)")
+                        help="relative tolerance of the bottleneck bisections (default: %(default)s)")
     parser.add_argument("--quad-segs", type=_positive, default=16,
                         help="segments per quarter arc of the bottleneck's erosions (default: %(default)s)")
+    parser.add_argument("--json", type=Path, default=None, metavar="OUT", help="write all figures as JSON")
+    parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
+    return parser
+
+
+# --------------------------------------------------------------------------- main
+def main(argv=None) -> int:
+    parser = map_arguments(__doc__.split("\n\n")[0],
+                           "plans per case, seeds 0..S-1 (default: %(default)s, ~3 min in all; "
+                           "1: ~1.5 min)")
+    parser.add_argument("--radii", nargs="+", type=float, default=None, metavar="M",
+                        help=f"robot radii, metres (default: {' '.join(map(str, DEFAULT_RADII))})")
     parser.add_argument("--dijkstra-repeats", type=_positive, default=5,
                         help="timed repeats of the grid Dijkstra (default: %(default)s)")
     parser.add_argument("--reference-cache", type=Path, default=None, metavar="FILE",
                         help="JSON file caching the exact-shortest and bottleneck references across runs")
-    parser.add_argument("--json", type=Path, default=None, metavar="OUT", help="write all figures as JSON")
-    parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
     parser.add_argument("--quick", action="store_true",
                         help="smoke test: tb3_world (or the first --maps), r=0.2 (or the first --radii), "
                              "1 case, 1 seed, 5 generations")
@@ -683,39 +751,27 @@ def main(argv=None) -> int:
         radii = [args.radii[0]] if args.radii else [CASE_RADIUS]
         seeds, n_cases = 1, 1
         config = PlannerConfig(generations=5)
-    if not args.maps_dir.is_dir():
-        print(f"error: maps folder {args.maps_dir} not found (it holds nav2's depot.yaml and "
-              f"tb3_world.yaml; see --maps-dir)", file=sys.stderr)
-        return 2
-    missing = [str(args.maps_dir / f"{m}.yaml") for m in maps if not (args.maps_dir / f"{m}.yaml").is_file()]
-    if missing:
-        print(f"error: map file(s) not found: {', '.join(missing)}", file=sys.stderr)
+    error = missing_maps(args.maps_dir, maps)
+    if error:
+        print(error, file=sys.stderr)
         return 2
 
     wall0 = time.perf_counter()
-    print(f"# machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"shapely {shapely.__version__} (GEOS {shapely.geos_version_string})")
-    print(f"# config: population {config.population_size} x generations {config.generations}; "
-          f"seeds 0..{seeds - 1}; maps {', '.join(maps)}; radii {', '.join(f'{r:g}' for r in radii)} m; "
-          f"{n_cases} case(s) per map (case seed {CASE_SEED}); budget runs "
-          f"max_planning_time={BUDGET_S:g} s; bottleneck rel_tol {args.rel_tol:g}, "
-          f"quad_segs {args.quad_segs}" + ("; QUICK" if args.quick else ""))
-    print(f"# code: {_code_version()}")
-    loop_before = reference_loop_s()
-    print(f"# machine speed: reference loop {loop_before:.3f} s before the runs", flush=True)
+    loop_before = print_header(
+        f"population {config.population_size} x generations {config.generations}; "
+        f"seeds 0..{seeds - 1}; maps {', '.join(maps)}; radii {', '.join(f'{r:g}' for r in radii)} m; "
+        f"{n_cases} case(s) per map (case seed {CASE_SEED}); budget runs "
+        f"max_planning_time={BUDGET_S:g} s; bottleneck rel_tol {args.rel_tol:g}, "
+        f"quad_segs {args.quad_segs}" + ("; QUICK" if args.quick else ""))
 
     refs = References(args.rel_tol, args.quad_segs, args.reference_cache)
     pre_all, runs_all, cases_json = [], [], {}
     for name in maps:
-        grid = read_raw_grid(args.maps_dir / f"{name}.yaml")
-        case_world = load_map(grid.yaml_path, robot_radius=CASE_RADIUS).world
         try:
-            cases = make_cases(grid, case_world, n_cases)
+            grid, cases, cases_json[name] = map_cases(args.maps_dir, name, n_cases)
         except ValueError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
-        cases_json[name] = [{"start": c.start, "goal": c.goal, "distance": c.distance} for c in cases]
         checker = RawGridChecker(grid)
         for radius in radii:
             pre, runs = run_map_radius(grid, radius, cases, config, seeds, refs, checker,
@@ -757,20 +813,12 @@ def main(argv=None) -> int:
                       f"clearance {p['best_clearance']:.3f} m, bottleneck limit {ref['bottleneck']:.3f} m")
     results = targets(pre_all, runs_all)
     print("\nTargets (speed: reported only; quality: sets the exit status):\n")
-    for t in results:
-        print(f"{'-' if args.markdown else ' '} {'PASS' if t['pass'] else 'FAIL'}  [{t['kind']}] "
-              f"{t['target']}: {t['measured']}")
-    quality_ok = all(t["pass"] for t in results if t["kind"] == "quality")
+    quality_ok = print_targets(results, args.markdown)
     print(f"\n# wall time {wall:.1f} s; exit status {0 if quality_ok else 1} "
           f"(quality targets {'all pass' if quality_ok else 'FAIL'})")
 
     if args.json is not None:
-        doc = {
-            "command": " ".join([Path(sys.argv[0]).name] + (sys.argv[1:] if argv is None else list(argv))),
-            "machine": {"node": platform.node(), "machine": platform.machine(), "cores": os.cpu_count(),
-                        "python": platform.python_version(), "numpy": np.__version__,
-                        "scipy": scipy.__version__, "shapely": shapely.__version__,
-                        "geos": shapely.geos_version_string},
+        write_json(args.json, argv, {
             "settings": {"maps": maps, "radii": radii, "seeds": seeds, "cases": n_cases,
                          "quick": args.quick, "population_size": config.population_size,
                          "generations": config.generations, "budget_s": BUDGET_S,
@@ -778,7 +826,6 @@ def main(argv=None) -> int:
                          "case_seed": CASE_SEED, "candidates": CANDIDATES,
                          "endpoint_clearance_m": ENDPOINT_CLEARANCE, "far_fraction": FAR_FRACTION,
                          "dijkstra_repeats": args.dijkstra_repeats},
-            "code": _code_version(),
             "reference_loop_s": {"before": loop_before, "after": loop_after},
             "cases": cases_json,
             "preprocessing": pre_all,
@@ -794,10 +841,7 @@ def main(argv=None) -> int:
             "targets": results,
             "quality_pass": quality_ok,
             "wall_s": wall,
-        }
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
-        print(f"# wrote {args.json}")
+        })
     return 0 if quality_ok else 1
 
 

@@ -65,11 +65,7 @@ fifths of it depot's plans; ``--quick`` takes a few seconds.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import os
-import platform
 import statistics
 import sys
 import time
@@ -77,16 +73,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import scipy
 import shapely
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))   # run as a script: make the benchmarks package importable
-from benchmarks.bench_core import _positive, reference_loop_s  # noqa: E402
+from benchmarks.bench_core import reference_loop_s  # noqa: E402
 from benchmarks.bench_realmaps import (CASE_RADIUS, CASE_SEED, CLEARANCE_TARGET,  # noqa: E402
-                                       DEFAULT_MAPS_DIR, MAP_NAMES, Case, RawGridChecker,
-                                       _code_version, _f, _jsonable, _table, make_cases,
-                                       read_raw_grid, reference_world)
+                                       MAP_NAMES, Case, RawGridChecker,
+                                       _f, _table, map_arguments, map_cases, missing_maps,
+                                       print_header, print_targets, reference_world,
+                                       write_json)
 from moea_planner.core import (NoValidPathError, PlannerConfig, PlannerError,  # noqa: E402
                                PlanResult, evaluate_path, plan, prepare_world)
 from moea_planner.core.corridor import CorridorMeasure  # noqa: E402
@@ -492,20 +488,8 @@ def figures(runs: list[CaseRun]) -> list[str]:
 
 # --------------------------------------------------------------------------- main
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--maps-dir", type=Path, default=DEFAULT_MAPS_DIR,
-                        help="folder of depot.yaml / tb3_world.yaml (default: %(default)s)")
-    parser.add_argument("--maps", nargs="+", default=None, metavar="NAME",
-                        help=f"maps (YAML stems) in --maps-dir (default: {' '.join(MAP_NAMES)})")
-    parser.add_argument("--seeds", type=_positive, default=3,
-                        help="plans per case and measure, seeds 0..S-1 (default: %(default)s, ~3 min)")
-    parser.add_argument("--cases", type=_positive, default=5, help="cases per map (default: %(default)s)")
-    parser.add_argument("--rel-tol", type=float, default=1e-3,
-                        help="relative tolerance of the bottleneck bisections (default: %(default)s)")
-    parser.add_argument("--quad-segs", type=_positive, default=16,
-                        help="segments per quarter arc of the bottleneck's erosions (default: %(default)s)")
-    parser.add_argument("--json", type=Path, default=None, metavar="OUT", help="write all figures as JSON")
-    parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown")
+    parser = map_arguments(__doc__.split("\n\n")[0],
+                           "plans per case and measure, seeds 0..S-1 (default: %(default)s, ~3 min)")
     parser.add_argument("--quick", action="store_true",
                         help=f"smoke test: tb3_world (or the first --maps), 1 case, 1 seed, "
                              f"{QUICK_GENERATIONS} generations")
@@ -520,38 +504,27 @@ def main(argv=None) -> int:
         seeds, n_cases = 1, 1
         base = base.replace(generations=QUICK_GENERATIONS)
     configs = {m: base.replace(safety=m) for m in MEASURES}
-    if not args.maps_dir.is_dir():
-        print(f"error: maps folder {args.maps_dir} not found (it holds nav2's depot.yaml and "
-              f"tb3_world.yaml; see --maps-dir)", file=sys.stderr)
-        return 2
-    missing = [str(args.maps_dir / f"{m}.yaml") for m in maps if not (args.maps_dir / f"{m}.yaml").is_file()]
-    if missing:
-        print(f"error: map file(s) not found: {', '.join(missing)}", file=sys.stderr)
+    error = missing_maps(args.maps_dir, maps)
+    if error:
+        print(error, file=sys.stderr)
         return 2
 
     wall0 = time.perf_counter()
-    print(f"# machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"shapely {shapely.__version__} (GEOS {shapely.geos_version_string})")
-    print(f"# config: population {base.population_size} x generations {base.generations}; "
-          f"safety {' vs '.join(MEASURES)}, endpoint_zone {ENDPOINT_ZONE:g} m; robot radius "
-          f"{ROBOT_RADIUS:g} m; seeds 0..{seeds - 1}; maps {', '.join(maps)}; {n_cases} case(s) per "
-          f"map (case seed {CASE_SEED}); bottleneck rel_tol {args.rel_tol:g}, quad_segs "
-          f"{args.quad_segs}; blocking: {ROUTE_SEARCH + 1} routes searched, up to {MAX_BARRIERS} barriers" + ("; QUICK" if args.quick else ""))
-    print(f"# code: {_code_version()}")
-    loop_before = reference_loop_s()
-    print(f"# machine speed: reference loop {loop_before:.3f} s before the runs", flush=True)
+    loop_before = print_header(
+        f"population {base.population_size} x generations {base.generations}; "
+        f"safety {' vs '.join(MEASURES)}, endpoint_zone {ENDPOINT_ZONE:g} m; robot radius "
+        f"{ROBOT_RADIUS:g} m; seeds 0..{seeds - 1}; maps {', '.join(maps)}; {n_cases} case(s) per "
+        f"map (case seed {CASE_SEED}); bottleneck rel_tol {args.rel_tol:g}, quad_segs "
+        f"{args.quad_segs}; blocking: {ROUTE_SEARCH + 1} routes searched, up to {MAX_BARRIERS} "
+        "barriers" + ("; QUICK" if args.quick else ""))
 
     pre_all, runs_all, cases_json = [], [], {}
     for name in maps:
-        grid = read_raw_grid(args.maps_dir / f"{name}.yaml")
-        case_world = load_map(grid.yaml_path, robot_radius=CASE_RADIUS).world
         try:
-            cases = make_cases(grid, case_world, n_cases)
+            grid, cases, cases_json[name] = map_cases(args.maps_dir, name, n_cases)
         except ValueError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
-        cases_json[name] = [{"start": c.start, "goal": c.goal, "distance": c.distance} for c in cases]
         pre, runs = run_map(grid, cases, configs, seeds, args.rel_tol, args.quad_segs)
         pre_all.append(pre)
         runs_all.extend(runs)
@@ -608,30 +581,21 @@ def main(argv=None) -> int:
                 print(f"# NO ALTERNATIVE {_where(r)} safety={r.measure} seed {p['seed']}: {b['reason']}")
     results = targets(runs_all)
     print("\nTargets (quality: sets the exit status; comparison: reported only):\n")
-    for t in results:
-        print(f"{'-' if args.markdown else ' '} {'PASS' if t['pass'] else 'FAIL'}  [{t['kind']}] "
-              f"{t['target']}: {t['measured']}")
+    quality_ok = print_targets(results, args.markdown)
     print("\nFigures:\n")
     for line in figures(runs_all):
         print(f"{'-' if args.markdown else ' '} {line}")
-    quality_ok = all(t["pass"] for t in results if t["kind"] == "quality")
     print(f"\n# wall time {wall:.1f} s; exit status {0 if quality_ok else 1} "
           f"(quality targets {'all pass' if quality_ok else 'FAIL'})")
 
     if args.json is not None:
-        doc = {
-            "command": " ".join([Path(sys.argv[0]).name] + (sys.argv[1:] if argv is None else list(argv))),
-            "machine": {"node": platform.node(), "machine": platform.machine(), "cores": os.cpu_count(),
-                        "python": platform.python_version(), "numpy": np.__version__,
-                        "scipy": scipy.__version__, "shapely": shapely.__version__,
-                        "geos": shapely.geos_version_string},
+        write_json(args.json, argv, {
             "settings": {"maps": maps, "seeds": seeds, "cases": n_cases, "quick": args.quick,
                          "measures": list(MEASURES), "robot_radius": ROBOT_RADIUS,
                          "endpoint_zone": ENDPOINT_ZONE, "population_size": base.population_size,
                          "generations": base.generations, "rel_tol": args.rel_tol,
                          "quad_segs": args.quad_segs, "case_seed": CASE_SEED,
                          "max_barriers": MAX_BARRIERS, "route_search": ROUTE_SEARCH},
-            "code": _code_version(),
             "reference_loop_s": {"before": loop_before, "after": loop_after},
             "cases": cases_json,
             "preprocessing": pre_all,
@@ -646,10 +610,7 @@ def main(argv=None) -> int:
             "figures": figures(runs_all),
             "quality_pass": quality_ok,
             "wall_s": wall,
-        }
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
-        print(f"# wrote {args.json}")
+        })
     return 0 if quality_ok else 1
 
 

@@ -258,24 +258,24 @@ class GoalRun:
         return t
 
 
-def goal_request(goal, start=None, *, frame: str = "map", max_paths: int = 0,
-                 max_planning_time: float = 0.0, preference: str = "") -> ComputeParetoSet.Goal:
-    request = ComputeParetoSet.Goal(use_start=start is not None, max_paths=max_paths,
-                                    max_planning_time=max_planning_time, preference=preference)
+def _request(kind, goal, start, frame: str, **fields):
+    request = kind(use_start=start is not None, **fields)
     request.goal = pose(*goal, frame=frame)
     if start is not None:
         request.start = pose(*start, frame=frame)
     return request
+
+
+def goal_request(goal, start=None, *, frame: str = "map", max_paths: int = 0,
+                 max_planning_time: float = 0.0, preference: str = "") -> ComputeParetoSet.Goal:
+    return _request(ComputeParetoSet.Goal, goal, start, frame, max_paths=max_paths,
+                    max_planning_time=max_planning_time, preference=preference)
 
 
 def plan_request(goal, start=None, *, frame: str = "map", max_paths: int = 0,
                  max_planning_time: float = 0.0, preference: str = "") -> PlanParetoSet.Request:
-    request = PlanParetoSet.Request(use_start=start is not None, max_paths=max_paths,
-                                    max_planning_time=max_planning_time, preference=preference)
-    request.goal = pose(*goal, frame=frame)
-    if start is not None:
-        request.start = pose(*start, frame=frame)
-    return request
+    return _request(PlanParetoSet.Request, goal, start, frame, max_paths=max_paths,
+                    max_planning_time=max_planning_time, preference=preference)
 
 
 # ----------------------------------------------------------------------- grid fixtures

@@ -10,6 +10,7 @@ blocking check and set clearances are tested on a one-obstacle world, its ``--qu
 from __future__ import annotations
 
 import collections
+import importlib
 import json
 import math
 
@@ -371,15 +372,20 @@ def test_bench_realmaps_clearance_bound_and_grid_dijkstra():
     assert grid_dijkstra(walled, 0.05, (2, 2), (2, 20)) == np.inf
 
 
-def test_bench_realmaps_missing_maps_exit_2(tmp_path, capsys):
-    from benchmarks.bench_realmaps import main
-
+@pytest.mark.parametrize("bench", ["bench_realmaps", "bench_tradeoff"])
+def test_real_map_benchmarks_exit_2_on_missing_maps(bench, tmp_path, capsys):
+    main = importlib.import_module(f"benchmarks.{bench}").main
     missing = tmp_path / "no_maps_here"
     assert main(["--quick", "--maps-dir", str(missing)]) == 2
     err = capsys.readouterr().err
     assert str(missing) in err and "Traceback" not in err
     assert main(["--quick", "--maps-dir", str(tmp_path)]) == 2
     assert "tb3_world.yaml" in capsys.readouterr().err
+
+
+def test_bench_realmaps_bad_radius_exit_2():
+    from benchmarks.bench_realmaps import main
+
     with pytest.raises(SystemExit) as exc:
         main(["--radii", "-0.1"])
     assert exc.value.code == 2
@@ -530,15 +536,9 @@ def test_bench_tradeoff_set_clearances_match_the_per_path_measures():
     assert [len(v) for v in set_clearances(world, [], measure)] == [0, 0]
 
 
-def test_bench_tradeoff_bad_arguments_and_missing_maps(tmp_path, capsys):
+def test_bench_tradeoff_bad_arguments_exit_2():
     from benchmarks.bench_tradeoff import main
 
-    missing = tmp_path / "no_maps_here"
-    assert main(["--quick", "--maps-dir", str(missing)]) == 2
-    err = capsys.readouterr().err
-    assert str(missing) in err and "Traceback" not in err
-    assert main(["--quick", "--maps-dir", str(tmp_path)]) == 2
-    assert "tb3_world.yaml" in capsys.readouterr().err
     for argv in (["--seeds", "0"], ["--rel-tol", "1.5"], ["--cases", "x"]):
         with pytest.raises(SystemExit) as exc:
             main(argv)
