@@ -46,6 +46,7 @@ from .core import (
     Progress,
     plan,
 )
+from .core.config import SAFETY_MEASURES, TOOL_SAFETY
 from .core.selection import extremes, parse_preference, representative
 from .maps import load_map
 
@@ -63,10 +64,6 @@ _FLAG_OF_FIELD = {
     "safety": "--safety",
     "endpoint_zone": "--endpoint-zone",
 }
-
-#: The CLI's (and the node's) default safety measure: robots start and stop near walls, so
-#: the paper's measure ties at the endpoints' clearance on real maps (README, "Safety").
-DEFAULT_SAFETY = "corridor"
 
 #: Paths the table shows besides the selected one and the alternatives (without --all).
 TABLE_ROWS = 12
@@ -176,10 +173,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall-time budget in seconds, 0 = unlimited (default 0), checked "
                         "between and inside generations and during the seeding; the paths "
                         "found so far are reported")
-    p.add_argument("--safety", choices=("path", "corridor"), default=DEFAULT_SAFETY,
+    p.add_argument("--safety", choices=SAFETY_MEASURES, default=TOOL_SAFETY,
                    help="how safety measures clearance: 'path' = the paper's minimum over the "
                         "whole path, 'corridor' = the minimum over the points farther than "
-                        f"--endpoint-zone from start and goal (default {DEFAULT_SAFETY})")
+                        f"--endpoint-zone from start and goal (default {TOOL_SAFETY})")
     p.add_argument("--endpoint-zone", type=_non_negative_float, metavar="Z",
                    help=f"radius around start and goal that corridor safety leaves out, map "
                         f"units (default {defaults.endpoint_zone:g}; at most a quarter of the "
@@ -288,7 +285,7 @@ def sorted_result(result: PlanResult) -> PlanResult:
     if len(objectives) == 0:
         return result
     order = np.lexsort((objectives[:, 2], objectives[:, 1], objectives[:, 0]))
-    routes = result.routes[order] if len(result.routes) == len(order) else result.routes
+    routes = result.routes[order]
     return dataclasses.replace(
         result,
         paths=[result.paths[k] for k in order],
@@ -316,7 +313,7 @@ def choose(result: PlanResult, preference, alternatives: int, show_all: bool) ->
     if len(result) == 0:
         return Choice(preference.text, -1, [], [])
     selected = preference.select(result.objectives)
-    others = [k for k in result.alternatives(alternatives)]
+    others = result.alternatives(alternatives)
     if show_all:
         shown = list(range(len(result)))
     else:
@@ -333,7 +330,7 @@ def format_table(result: PlanResult, choice: Choice) -> str:
         path, obj = result.paths[k], result.objectives[k]
         obj = np.asarray(obj, dtype=float) + 0.0  # + 0.0 turns -0.0 (zero clearance) into 0.0
         mark = "*" if k == choice.selected else "+" if k in choice.alternatives else " "
-        route = int(result.routes[k]) if len(result.routes) == len(result) else 0
+        route = int(result.routes[k])
         lines.append(f"{mark} {k:>4} {obj[0]:>14.4f} {obj[1]:>14.4f} {obj[2]:>11.3f} "
                      f"{len(path):>7} {route:>6}")
     hidden = len(result) - len(choice.shown)
@@ -347,7 +344,7 @@ def format_summary(result: PlanResult, seed: int, choice: Choice | None = None) 
     """One line: set size, routes, the selected index, generations, stop reason, elapsed
     time, seed."""
     n = len(result.paths)
-    routes = len(set(result.routes.tolist())) if len(result.routes) == n else min(n, 1)
+    routes = len(set(result.routes.tolist()))
     selected = result.best_index if choice is None else choice.selected
     picked = f"selected #{selected}" if n else "no path found yet"
     return (f"{n} Pareto path{'s' if n != 1 else ''}, {routes} route{'s' if routes != 1 else ''}, "
@@ -359,8 +356,6 @@ def result_document(result: PlanResult, *, map_path: str, map_name: str, seed: i
                     config: PlannerConfig, robot_radius: float,
                     choice: Choice | None = None) -> dict:
     """The JSON document of one run (plain Python types, finite floats only)."""
-    routes = (result.routes if len(result.routes) == len(result.paths)
-              else np.zeros(len(result.paths), np.int64))
     return {
         "map": map_path,
         "map_name": map_name,
@@ -383,7 +378,7 @@ def result_document(result: PlanResult, *, map_path: str, map_name: str, seed: i
             {"points": np.asarray(path, dtype=float).tolist(),
              "length": float(obj[0]), "safety": float(obj[1]), "smoothness": float(obj[2]),
              "route": int(route)}
-            for path, obj, route in zip(result.paths, result.objectives, routes)
+            for path, obj, route in zip(result.paths, result.objectives, result.routes)
         ],
     }
 

@@ -229,7 +229,6 @@ class GoalRun:
         self.feedback = Recorder()
         self.accepted, self.finished = threading.Event(), threading.Event()
         self.handle = self.result = self.status = None
-        self.sent = time.monotonic()
         self.finished_at = None
         future = client.send_goal_async(goal, feedback_callback=lambda m: self.feedback(m.feedback))
         future.add_done_callback(self._on_goal_response)
@@ -414,8 +413,6 @@ class HeldPreparation:
 
 def make_planner(context, planner=None, prepare=None, **params) -> PlannerNode:
     """A PlannerNode with FAST settings updated by ``params``; ``planner`` replaces the core's
-    Planner, ``prepare`` its prepare_world."""
-    extra = {} if planner is None else {"planner": planner}
-    if prepare is not None:
-        extra["prepare"] = prepare
-    return PlannerNode(context=context, parameter_overrides=overrides(**params), **extra)
+    Planner, ``prepare`` its prepare_world (None: the core's own)."""
+    return PlannerNode(context=context, parameter_overrides=overrides(**params),
+                       planner=planner or Planner, prepare=prepare or prepare_world)

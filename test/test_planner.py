@@ -1,4 +1,5 @@
 """The MOEA run as a whole: determinism, stopping, progress, trivial and impossible requests."""
+import math
 import subprocess
 import sys
 import threading
@@ -6,9 +7,11 @@ import threading
 import numpy as np
 import pytest
 
-from moea_planner.core import (AnyOf, Cancellation, ConfigError, MaxGenerations, NoValidPathError,
-                               Planner, PlannerConfig, StartOccupiedError, World, evaluate_path,
-                               nondominated_mask, plan, shortest_path)
+from moea_planner.core import (AnyOf, Cancellation, ConfigError, MaxGenerations, MaxTime,
+                               NoValidPathError, Planner, PlannerConfig, StartOccupiedError, World,
+                               evaluate_path, nondominated_mask, plan, shortest_path)
+from moea_planner.core.result import STOP_CANCELLED, STOP_GENERATIONS, STOP_TIME_BUDGET
+from moea_planner.core.termination import default_termination
 
 from core_worlds import REPO, independent_path_free, square_world, u_world
 
@@ -210,6 +213,37 @@ def test_terminations_compose_in_order():
     result = Planner(world, (1, 1), (9, 9), SMALL, rng=0, termination=AnyOf(
         [Cancellation(lambda: True), MaxGenerations(0)])).run()
     assert result.stop_reason == "cancelled" and len(result) == 0
+
+
+def test_max_time_with_an_absolute_deadline():
+    """MaxTime(deadline=t): stops at clock time t however late the run starts (a request's
+    arrival + budget), ``seconds`` ignored; remaining() is known before start() and negative
+    once t has passed; deadline inf is no limit. A fake clock, in seconds."""
+    now = [10.0]
+    budget = MaxTime(5.0, clock=lambda: now[0], deadline=12.0)
+    assert budget.remaining() == 2.0
+    now[0] = 11.0
+    budget.start()
+    assert budget.remaining() == 1.0 and budget.reason(0) is None
+    now[0] = 12.0
+    assert budget.reason(0) == STOP_TIME_BUDGET and budget.remaining() == 0.0
+    now[0] = 12.5
+    assert budget.remaining() == -0.5
+    unlimited = MaxTime(clock=lambda: now[0], deadline=math.inf)
+    unlimited.start()
+    now[0] = 1e12
+    assert unlimited.reason(0) is None and unlimited.remaining() == math.inf
+    # default_termination passes it on; generations, then cancellation, then the deadline.
+    cancelled = [False]
+    parts = default_termination(3, should_cancel=lambda: cancelled[0], clock=lambda: now[0],
+                                deadline=now[0] - 1.0)
+    parts.start()
+    assert parts.reason(0) == STOP_TIME_BUDGET and parts.remaining() == -1.0
+    cancelled[0] = True
+    assert parts.reason(0) == STOP_CANCELLED and parts.reason(3) == STOP_GENERATIONS
+    free = default_termination(3, clock=lambda: now[0], deadline=math.inf)
+    free.start()
+    assert free.reason(0) is None and free.remaining() == math.inf
 
 
 class _JumpingClock:

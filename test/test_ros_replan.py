@@ -62,6 +62,27 @@ def test_requests_during_preparation_wait_or_get_their_budget(ros_graph):
     assert ready and "yielded" in ready[0].msg
 
 
+def test_only_a_map_parameter_change_rebuilds_the_map(ros_graph):
+    """Parameters the World does not depend on (selection, seed, feedback_period) leave a
+    preparation under way alone; robot_radius rebuilds and prepares the map again."""
+    held = HeldPreparation()
+    planner, probe = ros_graph(prepare=held)
+    probe.pub_map.publish(grid_msg(wall_grid()))
+    assert held.started.wait(10), "the preparation did not start"
+    results = planner.set_parameters([Parameter("selection", value="safest"),
+                                      Parameter("seed", value=11),
+                                      Parameter("feedback_period", value=0.5)])
+    assert all(r.successful for r in results)
+    assert planner.worker._new_map is None, "a non-map parameter set a new map"
+    held.release.set()
+    ready = probe.wait_for_log("map ready")
+    assert ready and "yielded" not in ready[0].msg, ready[0].msg
+
+    assert planner.set_parameters([Parameter("robot_radius", value=0.1)])[0].successful
+    assert len(probe.wait_for_log("map ready", count=2)) == 2, "robot_radius did not rebuild"
+    assert planner.worker._world.robot_radius == 0.1
+
+
 def test_budget_counts_from_arrival_behind_a_long_job(ros_graph):
     """A request queued behind a held plan gets TIMEOUT when its budget (counted from its
     arrival) ends, even though the worker never started it."""

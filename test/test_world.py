@@ -331,3 +331,17 @@ def test_small_nearest_point_queries_before_the_tiles_exist_use_the_plain_bounda
     _, tiled = world.critical_points(np.vstack([a, a[:1]]), np.vstack([b, b[:1]]))  # one more
     assert world.is_cached("tiled_boundary")
     np.testing.assert_array_equal(tiled[:-1], plain)
+
+
+def test_inflation_scales_per_polygon_in_one_batch():
+    from shapely.geometry import MultiPolygon, Polygon
+    square = box(0, 0, 1, 1)                       # right angles: 4 chords of pi/8 each
+    thin = Polygon([(0, 0), (10, 0), (0, 0.5)])     # a 2.86 deg corner: one chord of it
+    holed = MultiPolygon([Polygon([(2, 2), (3, 2), (3, 3), (2.5, 3.2)],
+                                  [[(2.2, 2.1), (2.8, 2.1), (2.8, 2.5)]]), box(5, 5, 6, 6)])
+    batch = world_module._inflation_scales([square, thin, holed])
+    alone = [world_module._inflation_scales([p])[0] for p in (square, thin, holed)]
+    np.testing.assert_array_equal(batch, alone)
+    assert batch[0] == pytest.approx(1 / math.cos(math.pi / 16))
+    assert batch[1] > batch[0] and batch[2] > batch[0]
+    assert len(world_module._inflation_scales([])) == 0

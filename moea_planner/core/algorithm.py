@@ -31,10 +31,8 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-import shapely
 
 from .batch import PathBatch, evaluate, settle_safety
-from .boundary_tiles import BUILD_SECONDS_PER_VERTEX
 from .config import PlannerConfig
 from .corridor import CorridorMeasure
 from .objectives import evaluate_path
@@ -222,7 +220,8 @@ class Planner:
             if safe is not None:
                 self._seeds.append(safe)
         self._seeds += route_seeds(world, self.start, self.goal, self._seeds[0],
-                                   config.route_seeds, checkpoint=check)
+                                   config.route_seeds, checkpoint=check,
+                                   signature=self._signature)
         seeds = self._seeds if config.seed_shortest_path else self._seeds[1:]
         warm = repair_paths(world, self.start, self.goal, self._initial_paths,
                             self._initial_clearances, checkpoint=check)
@@ -235,11 +234,9 @@ class Planner:
         paths = seeds[:config.population_size] + random_paths(
             world, self.start, self.goal, rng, n_random, lo, hi, checkpoint=check)
         pop = PathBatch.from_paths(paths)
-        if not world.is_cached("tiled_boundary"):
-            # Built here, before any nearest-point query of the run (so every query sees the
-            # same boundary copies), if the budget can hold it: its build cannot be interrupted.
-            check.reserve(BUILD_SECONDS_PER_VERTEX * float(shapely.get_num_coordinates(world.boundary)))
-            world.tiled_boundary()
+        # Built before any nearest-point query of the run (so every query sees the same
+        # boundary copies), if the budget can hold it.
+        world.tiled_boundary(check)
         feasible = evaluate(world, pop, measure=self.measure)
         self.evaluations += len(pop)
         rep = self._new_repository()

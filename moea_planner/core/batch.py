@@ -561,9 +561,7 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True,
     if measure is None:
         np.negative(least, out=objectives[:, 1])
     else:     # segments of a kind not known yet count with their clearance (a lower bound)
-        rows = np.arange(len(batch))
-        np.negative(_corridor_bounds(batch, rows, measure, classify=False)[0].min(axis=1),
-                    out=objectives[:, 1])
+        np.negative(_corridor_lower(batch.segments).min(axis=1), out=objectives[:, 1])
     if not feasible.all():                  # boolean assignment costs more than the test
         objectives[~feasible] = np.nan
     batch.objectives = objectives
@@ -575,8 +573,7 @@ def evaluate(world: World, batch: PathBatch, *, exact_safety: bool = True,
 def classify_corridor(batch: PathBatch, rows: np.ndarray, measure: CorridorMeasure) -> None:
     """Fill in the corridor kind (``seg_corridor``) of the given rows' segments that have
     none yet, in place."""
-    sub = batch.segments[rows]
-    r, j = np.nonzero(np.isnan(sub[..., 4]))
+    r, j = np.nonzero(np.isnan(batch.segments[rows, :, 4]))
     if len(r) == 0:
         return
     b = rows[r]
@@ -587,22 +584,36 @@ def classify_corridor(batch: PathBatch, rows: np.ndarray, measure: CorridorMeasu
     batch.segments[b, j, 5] = upper
 
 
-def _corridor_bounds(batch: PathBatch, rows: np.ndarray, measure: CorridorMeasure,
-                     classify: bool = True):
-    """Bounds of the corridor clearance of the given rows' segments, (n, K-1) each: a whole
-    segment's clearance bounds, a partial one's corridor bounds (its clearance bounds the
-    corridor clearance from below too), +inf for one inside the zones. Without ``classify``
-    a segment of unknown kind gets its clearance as lower bound and +inf as upper."""
-    if classify:
-        classify_corridor(batch, rows, measure)
-    seg = batch.segments[rows]
+def corridor_kinds(marks: np.ndarray, a: np.ndarray, b: np.ndarray,
+                   measure: CorridorMeasure) -> np.ndarray:
+    """The corridor kind (:mod:`.corridor` WHOLE, PARTIAL, INSIDE) of segments a[i] → b[i]
+    from their cached marks (``seg_corridor``'s first field, (N,)); only the segments with
+    none are classified. (N,) int8."""
+    kinds = np.where(marks == WHOLE, WHOLE_KIND,
+                     np.where(marks == np.inf, INSIDE_KIND, PARTIAL_KIND)).astype(np.int8)
+    unknown = np.isnan(marks)
+    if unknown.any():
+        kinds[unknown] = measure.kinds(a[unknown], b[unknown])
+    return kinds
+
+
+def _corridor_lower(seg: np.ndarray) -> np.ndarray:
+    """Lower bound of the corridor clearance of segments ``seg`` (..., F): a whole segment's
+    clearance bound, a partial one's corridor bound (its clearance bounds the corridor
+    clearance from below too), +inf for one inside the zones; a segment of unknown kind
+    counts with its clearance."""
     kind = seg[..., 4]
-    whole = kind == WHOLE
-    lower = np.where(whole, seg[..., 0], np.fmax(seg[..., 0], kind))
-    upper = np.where(whole, seg[..., 1], np.fmax(seg[..., 5], -np.inf))
-    if not classify:
-        upper = np.where(np.isnan(kind), np.inf, upper)
-    return lower, upper
+    return np.where(kind == WHOLE, seg[..., 0], np.fmax(seg[..., 0], kind))
+
+
+def _corridor_bounds(batch: PathBatch, rows: np.ndarray, measure: CorridorMeasure):
+    """Lower and upper bounds of the corridor clearance of the given rows' segments, (n, K-1)
+    each (:func:`_corridor_lower`; the upper: a whole segment's clearance bound, a partial
+    one's corridor bound, +inf inside the zones), their kinds classified first."""
+    classify_corridor(batch, rows, measure)
+    seg = batch.segments[rows]
+    upper = np.where(seg[..., 4] == WHOLE, seg[..., 1], seg[..., 5])
+    return _corridor_lower(seg), upper
 
 
 def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None = None,
@@ -628,12 +639,14 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
     # Rows still open (feasible, with segments that may hold the minimum, not yet beaten):
     # a row leaves for good once it has no loose segment, since only querying its own
     # segments changes its bounds.
-    open_rows = np.nonzero(~np.isnan(batch.objectives).any(axis=1))[0]
-    for round_ in range(rounds + 1):
+    def bounds(rows):
         if measure is None:
-            lower, upper = batch.seg_clear[open_rows], batch.seg_upper[open_rows]
-        else:
-            lower, upper = _corridor_bounds(batch, open_rows, measure)
+            return batch.seg_clear[rows], batch.seg_upper[rows]
+        return _corridor_bounds(batch, rows, measure)
+
+    open_rows = np.nonzero(~np.isnan(batch.objectives).any(axis=1))[0]
+    lower, upper = bounds(open_rows)
+    for round_ in range(rounds + 1):
         ceiling = upper.min(axis=1)
         loose = (upper > lower) & (lower < ceiling[:, None])
         still = loose.any(axis=1)
@@ -650,11 +663,8 @@ def settle_safety(world: World, batch: PathBatch, dominators: np.ndarray | None 
             b, j = nonzero_2d(loose)
             b = open_rows[b]
         measure_segments(world, batch, b, j, measure)
-        if measure is None:
-            batch.objectives[open_rows, 1] = -batch.seg_clear[open_rows].min(axis=1)
-        else:
-            batch.objectives[open_rows, 1] = -_corridor_bounds(batch, open_rows,
-                                                               measure)[0].min(axis=1)
+        lower, upper = bounds(open_rows)       # the next round starts from these
+        batch.objectives[open_rows, 1] = -lower.min(axis=1)
 
 
 def measure_segments(world: World, batch: PathBatch, b: np.ndarray, j: np.ndarray,

@@ -20,6 +20,11 @@ SAFEST_SEEDS = ("grid", "widest")
 #: Safety measures (see ``PlannerConfig.safety``).
 SAFETY_MEASURES = ("path", "corridor")
 
+#: The safety measure of the CLI and the node (the library keeps the paper's ``path``):
+#: robots start and stop near walls, so the paper's measure ties at the endpoints' clearance
+#: on real maps (README, "Safety").
+TOOL_SAFETY = "corridor"
+
 
 #: Upper limits of the size fields, far above any useful value; beyond them the arrays a run
 #: allocates (padded path batches, the safety grid's (cells + 2)² cache of 32 bytes per cell)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .batch import PathBatch, points_differ, splice, split_points
+from .batch import PathBatch, corridor_kinds, points_differ, splice, split_points
 from .corridor import INSIDE as CORRIDOR_INSIDE, PARTIAL as CORRIDOR_PARTIAL, CorridorMeasure
 from .indexing import gather, gather_field, nonzero_2d, scatter
 from .objectives import _angle_between
@@ -143,7 +143,7 @@ def safety(world: World, parents: PathBatch, rng: np.random.Generator, grid: Saf
     refine = np.ones(len(rows), bool)
     if measure is not None:
         critical, clearance = critical.copy(), clearance.copy()
-        kinds = measure.kinds(a, b)
+        kinds = corridor_kinds(cache[:, 4], a, b, measure)
         refine = kinds != CORRIDOR_INSIDE
         near = np.minimum(_norms(critical - measure.start), _norms(critical - measure.goal))
         own = np.flatnonzero((kinds == CORRIDOR_PARTIAL) & (near <= measure.zone))

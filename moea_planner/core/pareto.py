@@ -92,8 +92,11 @@ def best_compromise(objectives: np.ndarray) -> int:
 
     objectives (M, 3) -> index in [0, M).
     """
-    objectives = np.asarray(objectives, dtype=float)
+    return int(np.argmin(np.linalg.norm(normalised(np.asarray(objectives, dtype=float)), axis=1)))
+
+
+def normalised(objectives: np.ndarray) -> np.ndarray:
+    """Each objective mapped to [0, 1] over the set (a constant objective maps to 0), (M, 3)."""
     lo = objectives.min(axis=0)
     span = objectives.max(axis=0) - lo
-    scaled = np.divide(objectives - lo, span, out=np.zeros_like(objectives), where=span > 0)
-    return int(np.argmin(np.linalg.norm(scaled, axis=1)))
+    return np.divide(objectives - lo, span, out=np.zeros_like(objectives), where=span > 0)

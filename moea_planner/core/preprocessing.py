@@ -53,7 +53,7 @@ def prepare_world(world: World, config: PlannerConfig | None = None, *,
         seconds[name] = time.perf_counter() - t0
 
     timed("seeding", lambda: warm_seeding(world, checkpoint))
-    timed("boundary tiles", world.tiled_boundary)
+    timed("boundary tiles", lambda: world.tiled_boundary(checkpoint))
     timed("safety grid", lambda: SafetyGrid.of(world, config.safety_grid))
     if config.seed_safest_path and config.safest_seed == "widest":
         erosions = ErosionTimes.of(world)

@@ -24,9 +24,9 @@ from itertools import accumulate
 import numpy as np
 
 from .batch import PathBatch
-from .pareto import nondominated_mask
+from .pareto import nondominated_mask, normalised
 from .routes import RouteSignature, route_ids
-from .selection import extremes, normalised
+from .selection import extremes, route_alternatives
 
 
 class Repository:
@@ -105,10 +105,6 @@ class Repository:
         self.cells = cells
         self._roulette = None
 
-    def routes(self) -> np.ndarray:
-        """(M,) route id of each member (numbered in member order; all 0 without routes)."""
-        return route_ids(self.signatures)
-
     def _signatures(self, batch: PathBatch, rows: np.ndarray) -> np.ndarray:
         if self.signature is None or len(rows) == 0:
             return np.zeros((len(rows), self.signatures.shape[1]), np.int32)
@@ -120,11 +116,7 @@ class Repository:
         keep = np.zeros(len(objectives), bool)
         keep[extremes(objectives)] = True
         if signatures.shape[1]:
-            routes = route_ids(signatures)
-            distance = np.linalg.norm(normalised(objectives), axis=1)
-            order = np.lexsort((distance, routes))              # by route, nearest first
-            first = np.r_[True, routes[order][1:] != routes[order][:-1]]
-            keep[order[first]] = True
+            keep[route_alternatives(objectives, route_ids(signatures), len(objectives))] = True
         if keep.sum() > self.capacity:          # more routes than room: the first ones
             keep[np.flatnonzero(keep)[self.capacity:]] = False
         return keep
@@ -140,10 +132,7 @@ class Repository:
         batch.put(rows, self.store, self.slots[members])
 
     def _grid_cells(self, objectives: np.ndarray) -> np.ndarray:
-        lo = objectives.min(axis=0)
-        span = objectives.max(axis=0) - lo
-        scaled = np.divide(objectives - lo, span, out=np.zeros_like(objectives), where=span > 0)
-        index = np.minimum((scaled * self.divisions).astype(np.int64), self.divisions - 1)
+        index = np.minimum((normalised(objectives) * self.divisions).astype(np.int64), self.divisions - 1)
         return (index[:, 0] * self.divisions + index[:, 1]) * self.divisions + index[:, 2]
 
     def _crowded_removals(self, cells: np.ndarray, excess: int, rng: np.random.Generator,

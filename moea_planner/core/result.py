@@ -52,7 +52,8 @@ class PlanResult:
         evaluations: number of candidate paths evaluated.
         start, goal: (2,) the endpoints.
         routes: (M,) int, the route (homotopy class, :mod:`.routes`) of each path, numbered
-            in path order: route 0 is the shortest path's.
+            in path order: route 0 is the shortest path's. Left out (a result built by
+            hand), every path is route 0.
     """
 
     paths: list
@@ -67,6 +68,11 @@ class PlanResult:
     goal: np.ndarray = field(default_factory=lambda: np.zeros(2))
     routes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
+    def __post_init__(self):
+        routes = np.asarray(self.routes, np.int64)
+        object.__setattr__(self, "routes", routes if len(routes) == len(self.paths)
+                           else np.zeros(len(self.paths), np.int64))
+
     @property
     def best_path(self) -> np.ndarray:
         """The best-compromise path, (N, 2) float64."""
@@ -78,8 +84,7 @@ class PlanResult:
 
     def alternatives(self, limit: int) -> list[int]:
         """The best compromise of each route, best first, at most ``limit`` indices."""
-        routes = self.routes if len(self.routes) == len(self.paths) else np.zeros(len(self.paths))
-        return route_alternatives(self.objectives, routes, limit)
+        return route_alternatives(self.objectives, self.routes, limit)
 
     def __len__(self) -> int:
         return len(self.paths)

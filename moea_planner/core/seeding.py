@@ -116,18 +116,20 @@ def _walk_back(pred: np.ndarray, target: int) -> list[int]:
 
 
 def route_seeds(world: World, start: np.ndarray, goal: np.ndarray, first: np.ndarray,
-                count: int, *, checkpoint: Checkpoint = no_checkpoint) -> list[np.ndarray]:
+                count: int, *, checkpoint: Checkpoint = no_checkpoint,
+                signature: RouteSignature | None = None) -> list[np.ndarray]:
     """Up to ``count`` shortest paths of other routes (beyond the paper: the k best routes by
     blocking corridors). After the exact shortest path ``first``, the corridor of the last
     path found is blocked by a barrier across the free space at its middle (perpendicular to
     it at half its length, from the obstacle on one side to the one on the other) and the
     shortest path avoiding every barrier so far is searched again; a path of a route already
-    found is not kept. Stops early when no path avoids the barriers.
+    found is not kept. Stops early when no path avoids the barriers. ``signature``: the run's
+    :class:`~.routes.RouteSignature` for these endpoints, if it has one already.
     """
     if count <= 0:
         return []
     graph = VisibilityGraph.of(world, checkpoint)
-    signature = RouteSignature(world, start, goal)
+    signature = signature or RouteSignature(world, start, goal)
     seen = {signature.of_paths([first])[0].tobytes()}
     found, barriers, last = [], [], first
     for _ in range(2 * count):

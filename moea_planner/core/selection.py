@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
-from .pareto import best_compromise, nondominated_mask
+from .pareto import best_compromise, nondominated_mask, normalised
 
 #: The grammar, for messages and docs.
 PREFERENCE_FORMS = ("knee", "shortest", "safest", "smoothest", "weights:a,b,c",
@@ -104,13 +104,6 @@ def parse_preference(text: str, field: str = "preference") -> Preference:
                                            f"{'> 0' if head == 'max-length' else '>= 0'}")
         return Preference(head, text, value=value)
     raise ConfigError(field, text, "unknown preference; use one of " + " | ".join(PREFERENCE_FORMS))
-
-
-def normalised(objectives: np.ndarray) -> np.ndarray:
-    """Each objective mapped to [0, 1] over the set (a constant objective maps to 0), (M, 3)."""
-    lo = objectives.min(axis=0)
-    span = objectives.max(axis=0) - lo
-    return np.divide(objectives - lo, span, out=np.zeros_like(objectives), where=span > 0)
 
 
 def _extreme(objectives: np.ndarray, k: int) -> int:

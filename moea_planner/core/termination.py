@@ -50,16 +50,26 @@ class MaxGenerations(Termination):
 
 class MaxTime(Termination):
     """Stop once ``seconds`` of wall time (``clock``) have passed since :meth:`start`;
-    ``seconds`` <= 0 or inf means no limit."""
+    ``seconds`` <= 0 or inf means no limit.
 
-    def __init__(self, seconds: float, clock: Clock = time.perf_counter):
+    ``deadline``: an absolute ``clock`` time (seconds) to stop at instead, e.g. a request's
+    arrival + budget, so time spent before the run counts; ``seconds`` is then ignored and
+    inf means no limit. :meth:`remaining` is negative once it has passed.
+    """
+
+    def __init__(self, seconds: float = 0.0, clock: Clock = time.perf_counter, *,
+                 deadline: float | None = None):
         self.seconds = seconds
         self.clock = clock
-        self.deadline = math.inf
+        self._fixed = deadline
+        self.deadline = math.inf if deadline is None else deadline
 
     def start(self) -> None:
-        self.deadline = (self.clock() + self.seconds if 0 < self.seconds < math.inf
-                         else math.inf)
+        if self._fixed is not None:
+            self.deadline = self._fixed
+        else:
+            self.deadline = (self.clock() + self.seconds if 0 < self.seconds < math.inf
+                             else math.inf)
 
     def reason(self, generation: int) -> str | None:
         if self.deadline == math.inf:
@@ -147,13 +157,16 @@ class Checkpoint:
 
 def default_termination(generations: int, max_planning_time: float = 0.0,
                         should_cancel: Callable[[], bool] | None = None,
-                        clock: Clock = time.perf_counter) -> AnyOf:
+                        clock: Clock = time.perf_counter, *,
+                        deadline: float | None = None) -> AnyOf:
     """Generations, then cancellation, then the time budget: the order in which a run's stop
-    reason is decided when several apply at once."""
+    reason is decided when several apply at once. ``deadline``: the budget as an absolute
+    ``clock`` time instead of ``max_planning_time`` seconds from the start (see
+    :class:`MaxTime`)."""
     parts: list[Termination] = [MaxGenerations(generations)]
     if should_cancel is not None:
         parts.append(Cancellation(should_cancel))
-    parts.append(MaxTime(max_planning_time, clock))
+    parts.append(MaxTime(max_planning_time, clock, deadline=deadline))
     return AnyOf(parts)
 
 

@@ -32,6 +32,8 @@ def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clear
         clearances: (K,) the paths' previous clearances (map units; grow the detours by
             them), or None for detours that hug the obstacles.
     """
+    if len(paths) == 0:
+        return []
     holes = _holes(world)
     out = []
     for k, path in enumerate(paths):
@@ -42,8 +44,8 @@ def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clear
             continue
         if not world.path_free(path):
             clearance = 0.0 if clearances is None else max(float(clearances[k]), 0.0)
-            path = _detoured(world, path, holes, clearance)
-        if path is not None and len(path) >= 2 and world.path_free(path):
+            path = _detoured(world, path, holes, clearance)   # free where not None
+        if path is not None:
             out.append(path)
     return out
 
@@ -79,8 +81,9 @@ def _detoured(world: World, path: np.ndarray, holes, clearance: float) -> np.nda
         if len(hit) == 0:
             return None                      # the segment leaves the border: no way round
         detour = None
+        hit_union = shapely.union_all([polys[i] for i in hit])
         for growth in _GROWTHS:
-            obstacle = shapely.union_all([polys[i] for i in hit])
+            obstacle = hit_union
             if growth * clearance > 0:
                 obstacle = obstacle.buffer(growth * clearance, quad_segs=2)
             detour = _round(obstacle, p, q)

@@ -30,7 +30,7 @@ from scipy.sparse.csgraph import connected_components
 from shapely.geometry import MultiPolygon, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
-from .boundary_tiles import TiledBoundary
+from .boundary_tiles import BUILD_SECONDS_PER_VERTEX, TiledBoundary
 from .errors import (
     EndpointInvalidError,
     GoalOccupiedError,
@@ -41,6 +41,7 @@ from .errors import (
     StartOutsideError,
     format_point,
 )
+from .termination import Checkpoint, no_checkpoint
 
 #: Nearest-point queries of at most this many segments made before the boundary's tiles
 #: exist use the plain boundary (a few milliseconds) rather than build the tiles (one
@@ -51,12 +52,11 @@ UNTILED_QUERY_SEGMENTS = 256
 #: Segments per quarter circle used for the robot-radius Minkowski sum. GEOS fills the turn θ
 #: at a corner with round(θ / (π / 8)) chords (none below π / 16), so one chord can span up to
 #: 1.5 quanta (33.75°) where θ falls between quanta; the buffer distance of each polygon is
-#: scaled by 1 / cos(s / 2), s the widest chord its corners get (:func:`_inflation_scale`), so
+#: scaled by 1 / cos(s / 2), s the widest chord its corners get (:func:`_inflation_scales`), so
 #: that the polygonal arcs circumscribe the true circle: the inflated obstacles contain the
 #: exact Minkowski sum (never optimistic) and exceed it by at most 2 % of the radius at the
 #: right-angled corners of occupancy grids, at most 4.5 % anywhere.
 _BUFFER_QUAD_SEGS = 4
-_BUFFER_SCALE = 1.0 / math.cos(math.pi / (4 * _BUFFER_QUAD_SEGS))
 
 #: A map whose extent is below this fraction of its largest coordinate's magnitude is below
 #: float64's resolution for planning (a 1e-6 wide map 1e5 from the origin spans ~70 000 ulps;
@@ -140,10 +140,10 @@ class World:
                 f"(its extent must be at least {_MIN_RELATIVE_EXTENT:g} of its coordinates); "
                 "shift its coordinates towards the origin")
         if robot_radius > 0:
-            border = border.buffer(-robot_radius * _inflation_scale(border),
+            border = border.buffer(-robot_radius * float(_inflation_scales([border])[0]),
                                    quad_segs=_BUFFER_QUAD_SEGS)
             geoms = np.array(self.original_obstacles, dtype=object)
-            scales = np.array([_inflation_scale(o) for o in self.original_obstacles])
+            scales = _inflation_scales(geoms)
             obstacles = list(shapely.buffer(geoms, robot_radius * scales,
                                             quad_segs=_BUFFER_QUAD_SEGS)) if len(geoms) else []
             if simplify > 0:
@@ -334,8 +334,13 @@ class World:
             out[which] = self.regions[component]
         return out
 
-    def tiled_boundary(self) -> TiledBoundary:
-        """The boundary's per-tile copies for :meth:`critical_points` (built on first use)."""
+    def tiled_boundary(self, checkpoint: Checkpoint = no_checkpoint) -> TiledBoundary:
+        """The boundary's per-tile copies for :meth:`critical_points` (built on first use).
+        The build cannot be interrupted: ``checkpoint`` reserves a guess of its time first
+        (:data:`~.boundary_tiles.BUILD_SECONDS_PER_VERTEX`)."""
+        if not self.is_cached("tiled_boundary"):
+            checkpoint.reserve(BUILD_SECONDS_PER_VERTEX
+                               * float(shapely.get_num_coordinates(self.boundary)))
         return self.cached("tiled_boundary", lambda: TiledBoundary(self.boundary, self.bounds))
 
     def check_endpoints(self, start, goal) -> tuple[np.ndarray, np.ndarray]:
@@ -483,23 +488,34 @@ def _radius(value) -> float:
     return radius
 
 
-def _inflation_scale(polygon: BaseGeometry) -> float:
-    """Buffer distance over robot radius that makes GEOS's round joins at this polygon's
-    corners circumscribe the true circle: 1 / cos(s / 2) with s the widest chord any corner
-    gets (turn θ filled with round(θ / q) chords, q = π / (2 · quad_segs), a single chord of
-    θ when that rounds to 0)."""
+def _inflation_scales(polygons) -> np.ndarray:
+    """Buffer distance over robot radius that makes GEOS's round joins at each polygon's
+    corners circumscribe the true circle, (P,): 1 / cos(s / 2) with s the widest chord any
+    corner of that polygon gets (turn θ filled with round(θ / q) chords, q = π / (2 ·
+    quad_segs), a single chord of θ when that rounds to 0). All polygons' corners at once."""
     quantum = math.pi / (2 * _BUFFER_QUAD_SEGS)
-    widest = quantum
-    for ring in shapely.get_rings(shapely.get_parts(polygon)):     # every part's rings
-        c = shapely.get_coordinates(ring)[:-1]
-        if len(c) < 3:
-            continue
-        u, v = c - np.roll(c, 1, axis=0), np.roll(c, -1, axis=0) - c
+    polygons = np.asarray(polygons, dtype=object).reshape(-1)
+    widest = np.full(len(polygons), quantum)
+    parts, part_owner = shapely.get_parts(polygons, return_index=True)
+    rings, ring_part = shapely.get_rings(parts, return_index=True)
+    coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
+    if len(coords):
+        size = np.bincount(coord_ring, minlength=len(rings)) - 1       # without the closing one
+        first = np.r_[0, np.cumsum(size + 1)[:-1]]
+        position = np.arange(len(coords)) - first[coord_ring]
+        corner = (position < size[coord_ring]) & (size[coord_ring] >= 3)
+        index = np.flatnonzero(corner)
+        ring = coord_ring[index]
+        at = position[index]
+        previous = np.where(at > 0, index - 1, first[ring] + size[ring] - 1)
+        following = np.where(at < size[ring] - 1, index + 1, first[ring])
+        c = coords[index]
+        u, v = c - coords[previous], coords[following] - c
         turn = np.abs(np.arctan2(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0],
                                  u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]))
         chords = np.maximum(np.rint(turn / quantum), 1.0)
-        widest = max(widest, float((turn / chords).max()))
-    return 1.0 / math.cos(0.5 * widest)
+        np.maximum.at(widest, part_owner[ring_part[ring]], turn / chords)
+    return 1.0 / np.cos(0.5 * widest)
 
 
 def _check_coordinates(geometries: Sequence[BaseGeometry], what: str) -> None:

@@ -39,6 +39,7 @@ from ..core import (ConfigError, EndpointInvalidError, GoalOccupiedError, GoalOu
                     InvalidMapError, NoValidPathError, OBJECTIVE_NAMES, PlannerError, PlanResult,
                     Progress, StartOccupiedError, StartOutsideError)
 from ..core.selection import Preference, keep_representative, normalised, parse_preference
+from .params import KNEE
 
 Codes = PlanParetoSet.Response
 
@@ -276,7 +277,6 @@ class MarkerObstacles:
 
     def __init__(self) -> None:
         self._polygons: dict[tuple[str, int], list[Polygon]] = {}
-        self.version = 0
 
     def apply(self, msg: MarkerArray, frame_id: str) -> list[str]:
         """Apply ADD/MODIFY, DELETE and DELETEALL (all, or one namespace if ``ns`` is set) in
@@ -299,7 +299,6 @@ class MarkerObstacles:
             else:
                 problems.append(f"marker ns='{marker.ns}' id={marker.id} has unknown action "
                                 f"{marker.action}")
-        self.version += 1
         return problems
 
     def polygons(self) -> tuple[Polygon, ...]:
@@ -371,8 +370,7 @@ def pareto_set_msg(result: PlanResult, header: Header, *, goal_yaw: float | None
     if result.best_index not in position:
         raise ValueError(f"the result's best_index {result.best_index} is not one of its "
                          f"{len(order)} paths")
-    routes = (np.asarray(result.routes) if len(result.routes) == len(result.paths)
-              else np.zeros(len(result.paths), dtype=np.int64))
+    routes = result.routes
     msg = ParetoSet(header=header, best_index=position[result.best_index],
                     generations=int(result.generations),
                     planning_time=to_duration(result.elapsed_s))
@@ -384,7 +382,7 @@ def pareto_set_msg(result: PlanResult, header: Header, *, goal_yaw: float | None
         item.route = int(routes[k])
         msg.paths.append(item)
     msg.alternatives = [position[k] for k in result.alternatives(alternatives)]
-    return reselect(msg, preference or parse_preference("knee"), copy=False)
+    return reselect(msg, preference or KNEE, copy=False)
 
 
 def reselect(pareto_set: ParetoSet, preference: Preference, copy: bool = True) -> ParetoSet:
@@ -404,15 +402,17 @@ def reselect(pareto_set: ParetoSet, preference: Preference, copy: bool = True) -
     return pareto_set
 
 
-def keep_paths(pareto_set: ParetoSet, max_paths: int) -> list[int]:
+def keep_paths(pareto_set: ParetoSet, max_paths: int,
+               objectives: np.ndarray | None = None) -> list[int]:
     """Which paths of ``pareto_set`` a client asking for at most ``max_paths`` gets (0 = all;
     ascending indices): the core's representative subset
     (:func:`~moea_planner.core.selection.keep_representative`: the selected path, each
     objective's extreme, each route's best compromise, then the paths adding most
-    hypervolume)."""
+    hypervolume). ``objectives``: :func:`objectives_of` the set, if already computed."""
+    if objectives is None:
+        objectives = objectives_of(pareto_set)
     routes = np.array([p.route for p in pareto_set.paths], dtype=np.int64)
-    return keep_representative(objectives_of(pareto_set), routes, max_paths,
-                               pareto_set.selected_index)
+    return keep_representative(objectives, routes, max_paths, pareto_set.selected_index)
 
 
 def feedback_msg(progress: Progress, elapsed_s: float) -> ComputeParetoSet.Feedback:
@@ -435,11 +435,12 @@ def limit_paths(pareto_set: ParetoSet, max_paths: int) -> ParetoSet:
     n = len(pareto_set.paths)
     if max_paths == 0 or max_paths >= n:
         return pareto_set
-    keep = keep_paths(pareto_set, max_paths)
+    objectives = objectives_of(pareto_set)
+    keep = keep_paths(pareto_set, max_paths, objectives)
     position = {k: i for i, k in enumerate(keep)}
     best = pareto_set.best_index
     if best not in position:
-        distance = np.linalg.norm(normalised(objectives_of(pareto_set)), axis=1)
+        distance = np.linalg.norm(normalised(objectives), axis=1)
         best = min(keep, key=lambda k: (distance[k], k))
     return ParetoSet(header=pareto_set.header, paths=[pareto_set.paths[k] for k in keep],
                      best_index=position[best],

@@ -60,7 +60,7 @@ from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 import numpy as np
 import rclpy
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -68,11 +68,10 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.logging import LoggingSeverity
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-import shapely
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from ..core import ConfigError, OBJECTIVE_NAMES, PlanResult, Planner
+from ..core import ConfigError, OBJECTIVE_NAMES, PlanResult, Planner, prepare_world
 from .conversions import (ERROR_NAMES, InputError, MarkerObstacles, NodeInactive, PlanCancelled,
                           PlanTimeout, check_budget, check_preference, error_code, feedback_msg,
                           grid_from_msg, limit_paths, markers_msg, pareto_set_msg, pose_xy,
@@ -140,7 +139,7 @@ class PlannerNode(LifecycleNode):
             names it).
     """
 
-    def __init__(self, node_name: str = "planner", *, planner=Planner, prepare=None,
+    def __init__(self, node_name: str = "planner", *, planner=Planner, prepare=prepare_world,
                  **kwargs):
         super().__init__(node_name, **kwargs)
         self._planner, self._prepare = planner, prepare
@@ -149,8 +148,9 @@ class PlannerNode(LifecycleNode):
         self._active = False
         self._closing = False
         self._configure_error: Exception | None = None
-        self._lock = threading.Lock()   # inputs, start, standing goal, action goals
+        self._lock = threading.Lock()   # inputs, map key, start, standing goal, action goals
         self._inputs = MapInputs()
+        self._map_key: tuple | None = None    # settings.map_key of the last set_map
         self._obstacles = MarkerObstacles()
         self._start: np.ndarray | None = None
         self._standing: StandingGoal | None = None
@@ -233,8 +233,7 @@ class PlannerNode(LifecycleNode):
 
     def _configure(self) -> None:
         self._closing = False
-        self.worker = (PlannerWorker(self._wake, self._planner) if self._prepare is None
-                       else PlannerWorker(self._wake, self._planner, self._prepare))
+        self.worker = PlannerWorker(self._wake, self._planner, self._prepare)
         guarded = self._guarded
         self._events_guard = self.create_guard_condition(guarded(self._on_worker_events))
         self._pub_set = self.create_lifecycle_publisher(ParetoSet, "~/pareto_set", LATCHED)
@@ -272,20 +271,16 @@ class PlannerNode(LifecycleNode):
         self._action_server = ActionServer(
             self, ComputeParetoSet, "~/compute_pareto_set",
             execute_callback=self._request(self._execute_goal, self._goal_failed),
-            goal_callback=lambda goal: GoalResponse.ACCEPT,
             handle_accepted_callback=guarded(self._accept_goal, self._accept_failed),
             cancel_callback=guarded(self._on_cancel, lambda exc, *_: CancelResponse.REJECT),
             callback_group=MutuallyExclusiveCallbackGroup(),
             result_timeout=RESULT_TIMEOUT)
-        self.worker.set_map(self._inputs, self.gate.settings)
+        self._set_map(self._inputs, self.gate.settings)
 
     def _teardown(self, timeout: float = SHUTDOWN_TIMEOUT) -> bool:
         """Stop the worker (every job ends CANCELLED), wait for the request callbacks, then
         destroy what configure made and drop the map. Returns True if all ended in time."""
-        deadline = time.monotonic() + timeout
-        stopped = self.worker.stop(timeout * 0.7) if self.worker is not None else True
-        idle = self._requests.wait_idle(max(deadline - time.monotonic(), 0.0))
-        self._drain_events(publish=False)
+        ended = self._stop_work(timeout)
         if self._action_server is not None:
             self._action_server.destroy()
             self._action_server = None
@@ -303,6 +298,15 @@ class PlannerNode(LifecycleNode):
         with self._lock:
             self._inputs, self._obstacles = MapInputs(), MarkerObstacles()
             self._start, self._standing = None, None
+        return ended
+
+    def _stop_work(self, timeout: float) -> bool:
+        """Stop the worker (every job ends CANCELLED), wait for the request callbacks and log
+        the cancelled plans' outcomes; True if both ended within ``timeout`` seconds."""
+        deadline = time.monotonic() + timeout
+        stopped = self.worker.stop(timeout * 0.7) if self.worker is not None else True
+        idle = self._requests.wait_idle(max(deadline - time.monotonic(), 0.0))
+        self._drain_events(publish=False)
         return stopped and idle
 
     # ------------------------------------------------------------------ callbacks
@@ -338,11 +342,21 @@ class PlannerNode(LifecycleNode):
         return self.gate.settings.frame_id
 
     def _on_parameters(self, settings) -> None:
-        """Accepted parameter changes: a World built with other map settings is rebuilt."""
-        if self.worker is not None:
-            with self._lock:
-                inputs = self._inputs
-            self.worker.set_map(inputs, settings)
+        """Accepted parameter changes: the World is rebuilt if they change its map settings
+        (any other change would only interrupt a map preparation under way)."""
+        if self.worker is None:
+            return
+        with self._lock:
+            if settings.map_key == self._map_key:
+                return
+            inputs = self._inputs
+        self._set_map(inputs, settings)
+
+    def _set_map(self, inputs: MapInputs, settings) -> None:
+        """Have the worker build and prepare the World of ``inputs`` with ``settings``."""
+        with self._lock:
+            self._map_key = settings.map_key
+        self.worker.set_map(inputs, settings)
 
     # ------------------------------------------------------------------ inputs
     def _on_map(self, msg: OccupancyGrid) -> None:
@@ -365,7 +379,7 @@ class PlannerNode(LifecycleNode):
             before = self._inputs.polygons
             problems = self._obstacles.apply(msg, self._frame())
             polygons = self._obstacles.polygons()
-            changed = _wkb(polygons) != _wkb(before)
+            changed = polygons != before     # shapely 2: == is exact coordinate equality
             if changed:
                 self._inputs = MapInputs(self._inputs.grid, self._inputs.grid_version,
                                          polygons, self._inputs.markers_version + 1)
@@ -380,7 +394,7 @@ class PlannerNode(LifecycleNode):
         settings = self.gate.settings
         with self._lock:
             inputs, standing, start = self._inputs, self._standing, self._start
-        self.worker.set_map(inputs, settings)
+        self._set_map(inputs, settings)
         if not (settings.replan_on_change and settings.plan_on_goal and self._active
                 and standing is not None and start is not None):
             return
@@ -464,7 +478,7 @@ class PlannerNode(LifecycleNode):
         return PlanJob(start=start_xy, goal=goal_xy, goal_yaw=yaw_of(goal.pose.orientation),
                        settings=settings, origin=origin, lane=lane, max_planning_time=budget,
                        max_paths=max_paths, preference=chosen, received=received,
-                       report_progress=origin == "action" or self._debug())
+                       report_progress=self._debug(), feedback=origin == "action")
 
     def _run(self, job: PlanJob) -> PlanJob:
         """Queue a request's job and wait for its outcome (request callbacks only)."""
@@ -691,7 +705,7 @@ class PlannerNode(LifecycleNode):
         for event in _drain(self.worker.events):
             try:
                 if isinstance(event, JobProgress):
-                    self._on_progress(event.job, event.progress, publish)
+                    self._on_progress(event, publish)
                 elif isinstance(event, JobFinished):
                     self._on_finished(event.job, publish)
                 elif isinstance(event, MapReady):
@@ -702,19 +716,19 @@ class PlannerNode(LifecycleNode):
             except Exception:
                 self._log_exception(f"handling {type(event).__name__}")
 
-    def _on_progress(self, job: PlanJob, p, publish: bool) -> None:
-        self.get_logger().debug(
-            f"plan {job.job_id}: generation {p.generation}, {p.repository_size} paths, "
-            f"best length {p.best[0]:.4g}, safety {p.best[1]:.4g}, "
-            f"smoothness {p.best[2]:.4g} deg, {p.elapsed_s:.3f} s")
+    def _on_progress(self, event: JobProgress, publish: bool) -> None:
+        """Debug-log a generation; send it as the action's feedback if the worker marked it
+        due (the worker throttles feedback to ``feedback_period``)."""
+        job, p = event.job, event.progress
+        if self._debug():         # build the line only when it is logged
+            self.get_logger().debug(
+                f"plan {job.job_id}: generation {p.generation}, {p.repository_size} paths, "
+                f"best length {p.best[0]:.4g}, safety {p.best[1]:.4g}, "
+                f"smoothness {p.best[2]:.4g} deg, {p.elapsed_s:.3f} s")
         goal_handle = job.reply
-        if not publish or goal_handle is None or job.done.is_set():
-            return
-        now = clock()
-        last = job.memo("feedback_sent", lambda: [-math.inf])
-        if now - last[0] >= job.settings.feedback_period and goal_handle.is_active:
-            last[0] = now
-            goal_handle.publish_feedback(feedback_msg(p, now - job.received))
+        if (event.feedback and publish and goal_handle is not None and not job.done.is_set()
+                and goal_handle.is_active):
+            goal_handle.publish_feedback(feedback_msg(p, event.at - job.received))
 
     def _on_finished(self, job: PlanJob, publish: bool) -> None:
         self._log_outcome(job)
@@ -791,11 +805,7 @@ class PlannerNode(LifecycleNode):
             return self.worker is None or not self.worker.is_alive()
         self._closing = True
         self._active = False
-        deadline = time.monotonic() + timeout
-        stopped = self.worker.stop(timeout * 0.7) if self.worker is not None else True
-        idle = self._requests.wait_idle(max(deadline - time.monotonic(), 0.0))
-        self._drain_events(publish=False)    # log the cancelled plans' outcomes
-        return stopped and idle
+        return self._stop_work(timeout)
 
     def destroy_node(self) -> None:
         self.shutdown()
@@ -861,10 +871,6 @@ def _same_grid(a, b) -> bool:
     return (a is not None and a.resolution == b.resolution and a.origin == b.origin
             and a.yaw == b.yaw and a.data.shape == b.data.shape
             and np.array_equal(a.data, b.data))
-
-
-def _wkb(polygons) -> list:
-    return list(shapely.to_wkb(list(polygons))) if polygons else []
 
 
 def _drain(q: queue.SimpleQueue):

@@ -8,10 +8,10 @@ written as floats), its description and range, and the :class:`PlannerConfig` fi
 rejecting invalid updates with a reason and swapping the snapshot after accepted ones. Each
 plan copies the snapshot when it is queued, so a change applies from the next plan.
 
-The node is a managed (lifecycle) node: its constructor declares the ``startup`` parameters
-(``autostart``), and the first successful ``configure`` transition builds the gate, which
-declares the rest and validates every value (a bad one fails the transition, naming it); a
-later ``configure`` (after ``cleanup``) keeps the gate, whose values every change validated.
+The node is a managed (lifecycle) node: its constructor declares ``autostart``, and the
+first successful ``configure`` transition builds the gate, which declares the rest and
+validates every value (a bad one fails the transition, naming it); a later ``configure``
+(after ``cleanup``) keeps the gate, whose values every change validated.
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..core import OBJECTIVE_NAMES, ConfigError, PlannerConfig
-from ..core.config import SAFEST_SEEDS, SAFETY_MEASURES, SIZE_LIMITS
+from ..core.config import SAFEST_SEEDS, SAFETY_MEASURES, SIZE_LIMITS, TOOL_SAFETY
 from ..core.selection import PREFERENCE_FORMS, Preference, parse_preference
 
 _INT_MAX = 2**31 - 1
@@ -45,7 +45,6 @@ class ParamSpec:
     range: tuple[float, float] | None = None
     read_only: bool = False
     constraints: str = ""
-    startup: bool = False             # declared by the node's constructor, before configure
 
     def descriptor(self) -> ParameterDescriptor:
         """The ParameterDescriptor announced to ROS tools (ros2 param describe, rqt)."""
@@ -112,7 +111,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("safety_bottleneck_only", False,
               "beyond the paper: the safety operator refines only the segments that set the "
               "path's clearance (paper: every segment, false)", field="safety_bottleneck_only"),
-    ParamSpec("safety_measure", "corridor",
+    ParamSpec("safety_measure", TOOL_SAFETY,
               "beyond the paper: how the safety objective measures clearance: corridor (the "
               "least clearance outside the zones of radius endpoint_zone round start and "
               "goal: robots start and stop near walls, and on real maps the paper's measure "
@@ -168,7 +167,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("autostart", True,
               "configure and activate the managed node at start-up (false: wait for "
               "lifecycle transitions, e.g. from nav2's lifecycle_manager)",
-              read_only=True, startup=True, constraints="set at start-up only"),
+              read_only=True, constraints="set at start-up only"),
 )
 
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in PARAMETERS}

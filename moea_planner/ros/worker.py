@@ -46,10 +46,9 @@ from shapely.geometry import box
 
 from ..core import Planner, PlanResult, Progress, World, prepare_world
 from ..core.occupancy import grid_world
-from ..core.result import STOP_CANCELLED, STOP_TIME_BUDGET
+from ..core.result import STOP_CANCELLED
 from ..core.selection import Preference
-from ..core.termination import (AnyOf, Cancellation, Checkpoint, Interrupted, MaxGenerations,
-                                Termination)
+from ..core.termination import Checkpoint, Interrupted, Termination, default_termination
 from .conversions import GridData, NoMapError, PlanCancelled, PlanTimeout
 from .params import NodeSettings
 
@@ -93,7 +92,10 @@ class PlanJob:
             settings' ``selection``); the worker ignores it.
         initial_paths: warm start, an earlier plan's result (its paths and their
             clearances), or None.
-        report_progress: post a JobProgress after every generation.
+        report_progress: post a JobProgress after every generation (the node's debug log).
+        feedback: an action goal's job: post a JobProgress with ``feedback`` set after a
+            generation once ``settings.feedback_period`` seconds have passed since the last.
+        feedback_sent: :data:`clock` time of the last such JobProgress (worker thread only).
         received: arrival time (:data:`clock`); the budget counts from here.
         result / error: exactly one is set once ``done`` is set.
         reply: the node's handle of the requester (an action goal handle); never used here.
@@ -110,6 +112,8 @@ class PlanJob:
     preference: Preference | None = None
     initial_paths: PlanResult | None = None
     report_progress: bool = False
+    feedback: bool = False
+    feedback_sent: float = -math.inf
     received: float = field(default_factory=clock)
     job_id: int = field(default_factory=lambda: next(_job_ids))
     result: PlanResult | None = None
@@ -189,10 +193,13 @@ class PlanJob:
 
 @dataclass(frozen=True)
 class JobProgress:
-    """A generation of ``job`` completed."""
+    """A generation of ``job`` completed, at :data:`clock` time ``at`` (seconds);
+    ``feedback``: due as the action's feedback (see :attr:`PlanJob.feedback`)."""
 
     job: PlanJob
     progress: Progress
+    at: float
+    feedback: bool = False
 
 
 @dataclass(frozen=True)
@@ -207,13 +214,12 @@ class MapReady:
     """A map's World is built and prepared.
 
     Attributes:
-        inputs: the snapshot it was built from. world: the World.
+        world: the World.
         seconds: {part: seconds}: "world" (building it) and prepare_world's parts.
         total_s: wall time from the map's arrival at the worker to ready, interruptions
             by budgeted jobs included. interruptions: how often it yielded to such a job.
     """
 
-    inputs: MapInputs
     world: World
     seconds: dict
     total_s: float
@@ -224,21 +230,7 @@ class MapReady:
 class MapFailed:
     """The map could not be turned into a World (plans get ``error`` until the next map)."""
 
-    inputs: MapInputs
     error: BaseException
-
-
-class _Deadline(Termination):
-    """Stop at a fixed :data:`clock` time (the job's arrival + budget)."""
-
-    def __init__(self, deadline: float):
-        self.deadline = deadline
-
-    def reason(self, generation: int) -> str | None:
-        return STOP_TIME_BUDGET if clock() >= self.deadline else None
-
-    def remaining(self) -> float:
-        return self.deadline - clock()
 
 
 class _YieldToWork(Termination):
@@ -278,7 +270,6 @@ def build_world(inputs: MapInputs, settings: NodeSettings) -> World:
 class _Preparation:
     """The preparation of the current World, possibly interrupted and resumed."""
 
-    inputs: MapInputs
     settings: NodeSettings
     arrived: float
     seconds: dict
@@ -457,7 +448,7 @@ class PlannerWorker:
         self._inputs = inputs
         seconds = {}
         if self._build(inputs, settings, seconds):
-            self._preparation = _Preparation(inputs, settings, arrived, seconds)
+            self._preparation = _Preparation(settings, arrived, seconds)
             self._prepare()
 
     def _build(self, inputs: MapInputs, settings: NodeSettings, seconds: dict) -> bool:
@@ -470,7 +461,7 @@ class PlannerWorker:
         except Exception as exc:   # the map is unusable: every plan gets this error
             self._world_error = exc
             if not isinstance(exc, NoMapError):
-                self._post(MapFailed(inputs, exc))
+                self._post(MapFailed(exc))
             return False
         seconds["world"] = time.perf_counter() - t0
         return True
@@ -489,13 +480,13 @@ class PlannerWorker:
             return
         except Exception as exc:   # a bug in the preparation: plans compute what they need
             self._preparation = None
-            self._post(MapFailed(prep.inputs, exc))
+            self._post(MapFailed(exc))
             return
         self._preparation = None
         if not prep.reported:
             prep.seconds.update(done.seconds)
-            self._post(MapReady(prep.inputs, self._world, dict(prep.seconds),
-                                clock() - prep.arrived, prep.interruptions))
+            self._post(MapReady(self._world, dict(prep.seconds), clock() - prep.arrived,
+                                prep.interruptions))
 
     def _preparation_yields_to(self) -> str | None:
         """Why the map preparation should stop now, or None."""
@@ -512,8 +503,7 @@ class PlannerWorker:
         if self._world_key != (self._inputs.version, settings.map_key):
             if self._build(self._inputs, settings, {}):
                 # Prepared when the queue is empty; this plan computes what it needs itself.
-                self._preparation = _Preparation(self._inputs, settings, clock(), {},
-                                                 reported=True)
+                self._preparation = _Preparation(settings, clock(), {}, reported=True)
         if self._world_error is not None:
             raise self._world_error
         return self._world
@@ -533,15 +523,21 @@ class PlannerWorker:
     def _execute(self, job: PlanJob) -> PlanResult:
         world = self._world_for(job.settings)
         config = job.settings.config
-        termination = AnyOf([MaxGenerations(config.generations), Cancellation(job.cancel.is_set),
-                             _Deadline(job.deadline)])
+        termination = default_termination(config.generations, should_cancel=job.cancel.is_set,
+                                          clock=clock, deadline=job.deadline)
         planner = self._planner(world, job.start, job.goal, config, rng=job.settings.rng_seed,
                                 termination=termination, initial_paths=job.initial_paths)
         while planner.has_next():
             before = planner.generation
             planner.step()
-            if job.report_progress and planner.generation > before:
-                self._post(JobProgress(job, planner.progress()))
+            if planner.generation > before and (job.report_progress or job.feedback):
+                now = clock()
+                # Throttled here, not in the node: no event per generation for the feedback.
+                feedback = job.feedback and now - job.feedback_sent >= job.settings.feedback_period
+                if feedback:
+                    job.feedback_sent = now
+                if feedback or job.report_progress:
+                    self._post(JobProgress(job, planner.progress(), now, feedback))
         result = planner.result()
         if result.stop_reason == STOP_CANCELLED:
             raise job.cancel_error(f" after {result.generations} generations")
