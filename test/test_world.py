@@ -4,6 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import box
 
 from moea_planner.core import (EndpointInvalidError, GoalOccupiedError, GoalOutsideError,
@@ -251,10 +252,11 @@ def test_degenerate_border_is_an_error_without_a_warning():
 
 
 @pytest.mark.parametrize("core_vertex_limit", [50_000, 0])
-def test_chords_free_equals_segments_free_on_random_chords(core_vertex_limit, monkeypatch):
-    """The obstacle-core prefilter only rejects blocked chords: same answers as covers,
-    including chords along an edge, through a vertex and grazing a corner; also without a
-    core (free spaces above the vertex limit), where covers decides everything."""
+def test_segment_predicates_equal_covers_on_random_chords(core_vertex_limit, monkeypatch):
+    """The obstacle-core prefilters (its raster, its intersects) only reject blocked
+    segments: chords_free and segments_free answer what covers does, including chords along
+    an edge, through a vertex and grazing a corner; also without a core (free spaces above
+    the vertex limit), where covers decides everything."""
     monkeypatch.setattr(world_module, "_CORE_MAX_VERTICES", core_vertex_limit)
     world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]], [[1, 7], [3, 7], [2, 9]]],
                                    bounds=[0, 0, 10, 10])
@@ -265,9 +267,10 @@ def test_chords_free_equals_segments_free_on_random_chords(core_vertex_limit, mo
                         [[2, 2], [6 - 1e-9, 8]], [[0, 5], [10, 5]], [[0, 0], [10, 0]]], float)
     a = np.vstack([a, special[:, 0]])
     b = np.vstack([b, special[:, 1]])
-    expected = world.segments_free(a, b)
+    expected = shapely.covers(world.free, shapely.linestrings(np.stack([a, b], axis=1)))
     assert 0 < expected.sum() < len(a)
     assert np.array_equal(world.chords_free(a, b), expected)
+    assert np.array_equal(world.segments_free(a, b), expected)
 
 
 # Two triangles meeting at their apexes (5, 5): the free space's two halves touch there.

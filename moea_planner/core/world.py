@@ -31,6 +31,7 @@ from shapely.geometry import MultiPolygon, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from .boundary_tiles import BUILD_SECONDS_PER_VERTEX, TiledBoundary
+from .core_raster import CoreRaster
 from .errors import (
     EndpointInvalidError,
     GoalOccupiedError,
@@ -257,14 +258,23 @@ class World:
 
         A segment that meets the obstacles' *core* — everything outside the free space
         eroded by a hair, so strictly inside an obstacle or beyond the border — enters an
-        obstacle: a cheap prepared ``intersects`` rejects it. Only the others, free ones and
-        ones grazing an obstacle within the hair, need the exact ``covers``.
+        obstacle: most are rejected by a raster of the cells inside the core
+        (:class:`~.core_raster.CoreRaster`), the rest by a prepared ``intersects``. Only the
+        others, free ones and ones grazing an obstacle within the hair, need the exact
+        ``covers``.
         """
-        lines = _segments(a, b)
-        free = np.zeros(len(lines), bool)
-        maybe = ~shapely.intersects(self._obstacle_core(), lines)
-        free[maybe] = shapely.covers(self.free, lines[maybe])
+        a = np.asarray(a, dtype=float).reshape(-1, 2)
+        b = np.asarray(b, dtype=float).reshape(-1, 2)
+        free = np.zeros(len(a), bool)
+        maybe = np.flatnonzero(~self._core_raster().blocked(a, b))
+        lines = _segments(a[maybe], b[maybe])
+        untouched = ~shapely.intersects(self._obstacle_core(), lines)
+        free[maybe[untouched]] = shapely.covers(self.free, lines[untouched])
         return free
+
+    def _core_raster(self) -> CoreRaster:
+        """The raster of the cells inside :meth:`_obstacle_core` (built on first use)."""
+        return self.cached("core raster", lambda: CoreRaster(self._obstacle_core(), self.bounds))
 
     def _obstacle_core(self) -> BaseGeometry:
         """Points at least a hair (1e-6 of the map extent) inside the complement of the
