@@ -15,6 +15,9 @@ timings taken minutes apart say little about a code change. Two ways around it:
         [--scenarios potholes-E,potholes-B,potholes-C] [--rounds 3] [--seeds 3]
         [--base-python PY]
 
+Scenarios: those of ``benchmarks/scenarios.py``, the real-map cases of ``bench_realmaps.py``
+included (``depot-3``: its case 3 on nav2's depot, robot radius 0.2 m).
+
 BASE_DIR and NEW_DIR are checkouts of this repository (``git worktree add /tmp/base REV``);
 NEW_DIR defaults to this one. Both run with this environment's Python and packages, unless
 ``--base-python`` names another interpreter (with the core's dependencies installed) for the

@@ -8,6 +8,10 @@
   published reference points, so ``ideal``/``nadir`` are None and the evaluation derives
   them by the §5 rule (``metrics.paper_reference_points``) from the union of all
   algorithms' final sets.
+* ``depot-0`` ... ``depot-4``, ``tb3_world-0`` ... ``tb3_world-4``: the real-map cases of
+  ``bench_realmaps.py`` (nav2's maps, read from the shared maps folder's ``nav2/``; its five
+  cases per map, robot radius 0.2 m); no reference points. Not in ``SCENARIO_NAMES`` (the
+  paper's evaluation): for ``compare_core.py`` and ``profile_core.py``.
 * :func:`random_obstacle_world`: seeded random convex obstacles in a fixed square, for the
   scaling study.
 """
@@ -36,6 +40,12 @@ POTHOLES = {
 
 #: Bundled maps (file names in moea_planner/data/).
 BUNDLED = {"scenario_e": "scenario_e.yaml", "narrow_passage": "narrow_passage.yaml"}
+
+#: nav2 maps whose bench_realmaps cases are scenarios (``depot-3``: its case 3).
+NAV2_MAPS = ("depot", "tb3_world")
+
+#: Cases per nav2 map (bench_realmaps' default, so that case k is the same as there).
+NAV2_CASES = 5
 
 #: Every scenario name, in report order.
 SCENARIO_NAMES = tuple(f"potholes-{k}" for k in POTHOLES) + tuple(BUNDLED)
@@ -107,7 +117,27 @@ def load_scenario(name: str, maps_dir: str | os.PathLike | None = None) -> Scena
             raise ValueError(f"bundled map {path} has no start/goal")
         return Scenario(name, spec.world, np.asarray(spec.start, float),
                         np.asarray(spec.goal, float), None, None, str(path))
-    raise ValueError(f"unknown scenario {name!r}; choose from {', '.join(SCENARIO_NAMES)}")
+    map_name, _, case = name.rpartition("-")
+    if map_name in NAV2_MAPS and case.isdigit() and int(case) < NAV2_CASES:
+        return _nav2_case(map_name, int(case), maps_dir)
+    raise ValueError(f"unknown scenario {name!r}; choose from {', '.join(SCENARIO_NAMES)}, "
+                     f"or MAP-K with MAP one of {', '.join(NAV2_MAPS)} and K < {NAV2_CASES}")
+
+
+def _nav2_case(map_name: str, case: int, maps_dir) -> Scenario:
+    """Case ``case`` of ``bench_realmaps.py`` on nav2's map ``map_name``, robot radius 0.2 m."""
+    from benchmarks.bench_realmaps import CASE_RADIUS, map_cases
+    from moea_planner.maps import load_map
+
+    folder = (Path(maps_dir) if maps_dir is not None else default_maps_dir()) / "nav2"
+    if not (folder / f"{map_name}.yaml").is_file():
+        raise ValueError(f"nav2 map not found at {folder / (map_name + '.yaml')}: pass "
+                         f"--maps-dir or set {MAPS_ENV} to the shared maps folder")
+    grid, cases, _ = map_cases(folder, map_name, NAV2_CASES)
+    world = load_map(grid.yaml_path, robot_radius=CASE_RADIUS).world
+    c = cases[case]
+    return Scenario(f"{map_name}-{case}", world, np.asarray(c.start, float),
+                    np.asarray(c.goal, float), None, None, str(grid.yaml_path))
 
 
 def random_obstacle_world(n_obstacles: int, rng: np.random.Generator, *, size: float = 1000.0,

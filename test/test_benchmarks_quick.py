@@ -567,3 +567,19 @@ def test_bench_tradeoff_quick_run_writes_json(tmp_path, capsys):
         assert set(p["blocking"]) >= {"found", "nondominated", "contained", "barriers"}
     assert data["runs"][0]["corridor_ratio"] >= 0.95
     assert {t["kind"] for t in data["targets"]} == {"quality", "comparison"}
+
+
+def test_real_map_scenarios_are_bench_realmaps_cases(tmp_path):
+    from benchmarks.bench_realmaps import map_cases
+
+    nav2 = _nav2_maps()
+    sc = load_scenario("tb3_world-2", nav2.parent)
+    _, cases, _ = map_cases(nav2, "tb3_world", 5)
+    np.testing.assert_array_equal(sc.start, cases[2].start)
+    np.testing.assert_array_equal(sc.goal, cases[2].goal)
+    assert sc.world.robot_radius == 0.2 and sc.name == "tb3_world-2"
+    for bad in ("tb3_world-5", "depot-x", "warehouse-0"):
+        with pytest.raises(ValueError, match=f"unknown scenario '{bad}'.*MAP-K with MAP one of"):
+            load_scenario(bad)
+    with pytest.raises(ValueError, match="nav2 map not found at .*depot.yaml"):
+        load_scenario("depot-0", tmp_path)

@@ -8,6 +8,7 @@ import shapely
 from core_worlds import REPO
 
 from moea_planner.core import World
+from moea_planner.core import core_raster as raster_module
 from moea_planner.core import world as world_module
 from moea_planner.core.core_raster import CoreRaster
 from moea_planner.maps import load_map
@@ -38,8 +39,15 @@ def _hugging_segments(world: World, rng: np.random.Generator, n: int) -> tuple[n
     return np.vstack([a, va, va + nudge]), np.vstack([b, vb, vb - nudge])
 
 
+@pytest.fixture
+def any_density(monkeypatch):
+    """Every map gets a raster (the bundled office map's outlines, 0.009 vertices per cell,
+    are below the default density)."""
+    monkeypatch.setattr(raster_module, "MIN_VERTICES_PER_CELL", 0.0)
+
+
 @pytest.mark.parametrize("radius", [0.0, 0.2])
-def test_every_certified_cell_lies_inside_the_obstacles(radius):
+def test_every_certified_cell_lies_inside_the_obstacles(radius, any_density):
     world = _office(radius)
     raster = world._core_raster()
     boxes = _cell_boxes(raster)
@@ -49,20 +57,33 @@ def test_every_certified_cell_lies_inside_the_obstacles(radius):
     assert shapely.distance(world.free, boxes).min() > 0
 
 
+def test_blocks_certify_the_same_cells_as_single_cells(any_density, monkeypatch):
+    world = _office(0.2)
+    core = world._obstacle_core()
+    by_blocks = CoreRaster(core, world.free.bounds, 0).inside
+    monkeypatch.setattr(raster_module, "BLOCK", 1)
+    np.testing.assert_array_equal(CoreRaster(core, world.free.bounds, 0).inside, by_blocks)
+
+
+@pytest.mark.parametrize("density", [0.0, raster_module.MIN_VERTICES_PER_CELL])
 @pytest.mark.parametrize("radius", [0.0, 0.2])
-def test_segment_predicates_equal_covers_on_an_occupancy_grid(radius):
+def test_segment_predicates_equal_covers_on_an_occupancy_grid(radius, density, monkeypatch):
+    """With the raster (density 0) and without (the default, for this map)."""
+    monkeypatch.setattr(raster_module, "MIN_VERTICES_PER_CELL", density)
     world = _office(radius)
+    raster = world._core_raster()
+    assert raster.certifies == (density == 0)
     rng = np.random.default_rng(7)
     a, b = _hugging_segments(world, rng, 3000)
     expected = shapely.covers(world.free, shapely.linestrings(np.stack([a, b], axis=1)))
     assert 0.05 < expected.mean() < 0.95
-    screened = world._core_raster().blocked(a, b)
-    assert screened.sum() > 500 and not (screened & expected).any()
+    screened = raster.blocked(a, b)
+    assert (screened.sum() > 500) == raster.certifies and not (screened & expected).any()
     assert np.array_equal(world.segments_free(a, b), expected)
     assert np.array_equal(world.chords_free(a, b), expected)
 
 
-def test_a_chord_through_a_thick_obstacle_is_rejected_by_the_raster():
+def test_a_chord_through_a_thick_obstacle_is_rejected_by_the_raster(any_density):
     world = World.from_coordinates([[[3, 3], [7, 3], [7, 7], [3, 7]]], bounds=[0, 0, 10, 10])
     raster = world._core_raster()
     a, b = np.array([[1.0, 5.0], [1.0, 1.0]]), np.array([[9.0, 5.0], [9.0, 1.0]])
@@ -72,7 +93,7 @@ def test_a_chord_through_a_thick_obstacle_is_rejected_by_the_raster():
     assert world.segments_free(np.array([[3.0, 3.0]]), np.array([[7.0, 3.0]]))[0]
 
 
-def test_without_a_core_the_raster_certifies_nothing(monkeypatch):
+def test_without_a_core_the_raster_certifies_nothing(any_density, monkeypatch):
     """A free space above the core's vertex limit has no core: the raster is empty and the
     predicates fall back on covers for everything."""
     monkeypatch.setattr(world_module, "_CORE_MAX_VERTICES", 0)
@@ -85,3 +106,20 @@ def test_without_a_core_the_raster_certifies_nothing(monkeypatch):
     expected = shapely.covers(world.free, shapely.linestrings(np.stack([a, b], axis=1)))
     assert np.array_equal(world.chords_free(a, b), expected)
     assert np.array_equal(world.segments_free(a, b), expected)
+
+
+def test_only_dense_boundaries_get_a_raster():
+    world = World.from_coordinates([[[3, 3], [7, 3], [7, 7], [3, 7]]], bounds=[0, 0, 8, 8])
+    assert not world._core_raster().certifies          # 5 + 5 vertices for 65 536 cells
+    core = world._obstacle_core()
+    assert CoreRaster(core, world.free.bounds, boundary_vertices=10_000).certifies
+    assert not CoreRaster(core, world.free.bounds, boundary_vertices=1_000).certifies
+
+
+def test_only_long_segments_are_screened(monkeypatch):
+    monkeypatch.setattr(raster_module, "SCREEN_MIN_CELLS", 4)
+    world = World.from_coordinates([[[3, 3], [7, 3], [7, 7], [3, 7]]], bounds=[0, 0, 8, 8])
+    raster = CoreRaster(world._obstacle_core(), (0, 0, 8, 8), 10_000)    # 4 cells = 0.125
+    a = np.zeros((2, 2))
+    b = np.array([[0.1, 0.05], [0.0, 0.2]])
+    np.testing.assert_array_equal(raster.worth_screening(a, b), [False, True])

@@ -10,6 +10,7 @@ from shapely.geometry import box
 from moea_planner.core import (EndpointInvalidError, GoalOccupiedError, GoalOutsideError,
                                InvalidMapError, MapWarning, NoValidPathError, StartOccupiedError,
                                StartOutsideError, World, shortest_path)
+from moea_planner.core import core_raster
 from moea_planner.core import world as world_module
 
 from core_worlds import independent_path_free, square_world, u_world
@@ -251,13 +252,17 @@ def test_degenerate_border_is_an_error_without_a_warning():
         World.from_coordinates([], bounds=[0, 0, 1, 1], border=[[0, 0], [1, 0], [0, 1]])
 
 
+@pytest.mark.parametrize("raster_density", [0.0, None])
 @pytest.mark.parametrize("core_vertex_limit", [50_000, 0])
-def test_segment_predicates_equal_covers_on_random_chords(core_vertex_limit, monkeypatch):
+def test_segment_predicates_equal_covers_on_random_chords(core_vertex_limit, raster_density,
+                                                          monkeypatch):
     """The obstacle-core prefilters (its raster, its intersects) only reject blocked
     segments: chords_free and segments_free answer what covers does, including chords along
-    an edge, through a vertex and grazing a corner; also without a core (free spaces above
-    the vertex limit), where covers decides everything."""
+    an edge, through a vertex and grazing a corner; with and without the raster, and without
+    a core (free spaces above the vertex limit), where covers decides everything."""
     monkeypatch.setattr(world_module, "_CORE_MAX_VERTICES", core_vertex_limit)
+    if raster_density is not None:       # this sparse map gets the raster too
+        monkeypatch.setattr(core_raster, "MIN_VERTICES_PER_CELL", raster_density)
     world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]], [[1, 7], [3, 7], [2, 9]]],
                                    bounds=[0, 0, 10, 10])
     rng = np.random.default_rng(3)

@@ -1,19 +1,24 @@
-"""A raster of the cells that lie wholly inside the obstacles, to reject blocked chords cheaply.
+"""A raster of the cells that lie wholly inside the obstacles, to reject blocked segments cheaply.
 
-Most of the long segments the planner tests (the shortest operator's shortcuts, the
-visibility graph's candidate edges) cross an obstacle. :meth:`World.chords_free` rejects them
-with a prepared ``intersects`` against the obstacles' *core* (the complement of the free space
-eroded by a hair), which on an occupancy grid's outlines costs 5-10 µs per chord. Before that,
-this raster answers for most of them with a few array lookups: each chord is sampled at
-:data:`SAMPLES` points, and a sample inside a cell that the core contains wholly proves that
-the chord enters an obstacle.
+On an occupancy grid's outlines (a vertex at every cell corner) a segment that crosses an
+obstacle meets many short boundary edges, and GEOS's ``covers`` of it costs 10-80 µs against
+~1 µs for a free one; a prepared ``intersects`` against the obstacles' *core* (the complement
+of the free space eroded by a hair) still 5-10 µs. Most of the planner's long segments (the
+shortest operator's shortcuts, the visibility graph's candidate edges, long new segments)
+cross an obstacle. This raster answers for most of those with a few array lookups: the
+segment is sampled at :data:`SAMPLES` points, and a sample inside a cell that the core
+contains wholly proves that the segment enters an obstacle.
 
 Exact, not a heuristic: a certified cell's box lies inside the core, which lies at least a
 hair (1e-6 of the map extent) inside the obstacles; a sample is computed within a few ulps of
-its chord and may be filed into a neighbouring cell by rounding at a cell edge, both far below
-the hair. So a rejected chord is one that ``intersects(core)`` would reject as well, and
-:meth:`World.chords_free` answers exactly as without the raster; chords with no sample in a
+its segment and may be filed into a neighbouring cell by rounding at a cell edge, both far
+below the hair. So a rejected segment is one that ``covers`` rejects as well, and
+:class:`~.world.World` answers exactly as without the raster; segments with no sample in a
 certified cell go on to the exact predicates.
+
+Only maps with a dense boundary get a raster (:data:`MIN_VERTICES_PER_CELL`): on the paper's
+polygon maps ``covers`` and ``intersects`` are cheap, and the raster's build and samples cost
+more than they save.
 """
 from __future__ import annotations
 
@@ -23,65 +28,102 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-#: Cells along the map's longer side. Finer cells certify more of thin obstacles (a cell must
-#: fit inside one) but cost build time: 256 builds in ~40 ms on nav2's depot (30 × 15 m,
-#: 0.12 m cells) and rejects 94 % of the blocked chords of a plan there.
+#: Cells along the longer side of the free space's bounds. Finer cells certify more of thin
+#: obstacles (a cell must fit inside one) but cost build time: 256 builds in ~20 ms on nav2's
+#: depot (0.12 m cells at r = 0.2 m).
 CELLS_PER_SIDE = 256
 
-#: Samples per chord, at the midpoints of equal parts: 16 catch most blocked chords at a
-#: cost (~0.6 µs per chord) far below the ``intersects`` they replace.
+#: Boundary vertices per cell from which a map gets a raster. ``covers`` of a crossing
+#: segment costs in proportion to the boundary edges it meets. Measured with callgrind on
+#: whole plans: nav2's depot at r = 0.2 m (0.075 vertices per cell) 6-14 % fewer
+#: instructions with the raster; tb3_world (0.009) 3.6 % more; the paper's potholes maps
+#: (0.003) -3 to +6 % per generation.
+MIN_VERTICES_PER_CELL = 0.02
+
+#: Segments at least this many cells long are screened by :meth:`World.segments_free`:
+#: shorter ones are mostly free, and their ``covers`` is cheap.
+SCREEN_MIN_CELLS = 16
+
+#: Cells per side of the blocks certified first (see :class:`CoreRaster`).
+BLOCK = 4
+
+#: Samples per segment, at the midpoints of equal parts: 16 catch most blocked chords (94 %
+#: on depot) at ~0.6 µs per segment.
 SAMPLES = 16
 
 
 class CoreRaster:
-    """Cells of a regular grid over the map's bounds that the obstacle core contains.
+    """Cells of a regular grid over the free space's bounds that the obstacle core contains.
 
     Attributes:
         origin: (2,) lower-left corner of the grid, map units.
         cell: side of a (square) cell, map units.
         inside: (nx, ny) bool, cell (i, j) spans origin + cell · [i, i+1] × [j, j+1].
-        certifies: whether any cell is inside (False: every screen answers False at once).
+        certifies: whether any cell is inside (False: every screen answers False at once;
+            always False below :data:`MIN_VERTICES_PER_CELL`, where nothing is built).
     """
 
-    def __init__(self, core: BaseGeometry, bounds, cells_per_side: int = CELLS_PER_SIDE):
+    def __init__(self, core: BaseGeometry, bounds, boundary_vertices: int,
+                 cells_per_side: int = CELLS_PER_SIDE):
         """Certify the cells of ``core`` (prepared; a Polygon or MultiPolygon, maybe empty)
         on a grid of ``cells_per_side`` cells along the longer side of ``bounds``
-        (xmin, ymin, xmax, ymax)."""
+        (xmin, ymin, xmax, ymax: the free space's, since every segment between two free
+        points lies within them); ``boundary_vertices``: the free space boundary's vertex
+        count."""
         xmin, ymin, xmax, ymax = (float(v) for v in bounds)
         self.origin = np.array([xmin, ymin])
         self.cell = max(xmax - xmin, ymax - ymin) / cells_per_side
-        nx = max(1, math.ceil((xmax - xmin) / self.cell))
-        ny = max(1, math.ceil((ymax - ymin) / self.cell))
+        nx = max(1, math.ceil((xmax - xmin) / self.cell)) if self.cell > 0 else 1
+        ny = max(1, math.ceil((ymax - ymin) / self.cell)) if self.cell > 0 else 1
         self.inside = np.zeros((nx, ny), bool)
         self.certifies = False
-        if core.is_empty or not self.cell > 0:
+        if (core.is_empty or not self.cell > 0
+                or boundary_vertices < MIN_VERTICES_PER_CELL * self.inside.size):
             return
-        lo_x, lo_y = np.meshgrid(xmin + self.cell * np.arange(nx), ymin + self.cell * np.arange(ny),
-                                 indexing="ij")
-        lo_x, lo_y = lo_x.ravel(), lo_y.ravel()
-        # Only a cell whose centre is in the core can lie inside it: the cheap point test picks
-        # the candidates for the exact box test.
-        half = self.cell / 2
-        candidates = np.flatnonzero(shapely.contains_xy(core, lo_x + half, lo_y + half))
-        boxes = shapely.box(lo_x[candidates], lo_y[candidates],
-                            lo_x[candidates] + self.cell, lo_y[candidates] + self.cell)
-        flat = self.inside.reshape(-1)
-        flat[candidates] = shapely.contains(core, boxes)
-        self.certifies = bool(flat.any())
+        # Blocks of BLOCK × BLOCK cells first: solid regions (unknown space round a SLAM map)
+        # are certified a block at a time, and only the other blocks' cells one by one.
+        block_shape = (math.ceil(nx / BLOCK), math.ceil(ny / BLOCK))
+        blocks = _boxes_inside(core, self.origin, BLOCK * self.cell, block_shape,
+                               np.arange(block_shape[0] * block_shape[1])).reshape(block_shape)
+        self.inside[:] = np.repeat(np.repeat(blocks, BLOCK, axis=0), BLOCK, axis=1)[:nx, :ny]
+        rest = np.flatnonzero(~self.inside)
+        self.inside.reshape(-1)[rest] = _boxes_inside(core, self.origin, self.cell, (nx, ny),
+                                                      rest)
+        self.certifies = bool(self.inside.any())
+
+    def worth_screening(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether each segment a[i]→b[i] spans at least :data:`SCREEN_MIN_CELLS` cells along
+        x or y. (N, 2), (N, 2) -> (N,) bool."""
+        d = np.abs(b - a)
+        return np.maximum(d[:, 0], d[:, 1]) >= SCREEN_MIN_CELLS * self.cell
 
     def blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Whether a sample of each chord a[i]→b[i] lies in a certified cell, i.e. the chord
-        provably enters an obstacle. (N, 2), (N, 2) -> (N,) bool; False says nothing."""
+        """Whether a sample of each segment a[i]→b[i] lies in a certified cell, i.e. the
+        segment provably enters an obstacle. (N, 2), (N, 2) -> (N,) bool; False says nothing."""
         if len(a) == 0 or not self.certifies:
             return np.zeros(len(a), bool)
         fractions = (np.arange(SAMPLES) + 0.5) / SAMPLES
         nx, ny = self.inside.shape
         scale = 1.0 / self.cell
         # Cell indices of the samples, per axis: (N, SAMPLES). Clipped into the grid: a sample
-        # on the grid's far edge belongs to the last cell; one beyond the map's bounds (only
-        # from a chord that leaves the map, blocked anyway) to the edge cell next to it.
+        # a rounding error beyond its edge belongs to the edge cell; one farther out lies
+        # outside the free space's bounds, so its segment is blocked whatever the cell says.
         i = np.floor((a[:, :1] + fractions * (b[:, :1] - a[:, :1]) - self.origin[0]) * scale)
         j = np.floor((a[:, 1:] + fractions * (b[:, 1:] - a[:, 1:]) - self.origin[1]) * scale)
         i = np.clip(i, 0, nx - 1).astype(np.intp)
         j = np.clip(j, 0, ny - 1).astype(np.intp)
         return self.inside[i, j].any(axis=1)
+
+
+def _boxes_inside(core: BaseGeometry, origin: np.ndarray, size: float, shape: tuple[int, int],
+                  which: np.ndarray) -> np.ndarray:
+    """Whether ``core`` contains the square boxes of side ``size`` at the flat indices
+    ``which`` (K,) of a grid of ``shape`` boxes from ``origin``: (K,) bool."""
+    i, j = np.divmod(which, shape[1])
+    lo_x, lo_y = origin[0] + size * i, origin[1] + size * j
+    # Only a box whose centre is in the core can lie inside it: the cheap point test picks
+    # the candidates for the exact box test.
+    inside = shapely.contains_xy(core, lo_x + size / 2, lo_y + size / 2)
+    k = np.flatnonzero(inside)
+    inside[k] = shapely.contains(core, shapely.box(lo_x[k], lo_y[k], lo_x[k] + size, lo_y[k] + size))
+    return inside

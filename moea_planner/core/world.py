@@ -249,8 +249,26 @@ class World:
         return shapely.intersects_xy(self.free, points[:, 0], points[:, 1])
 
     def segments_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Whether each segment a[i]→b[i] is covered by the free space. (N, 2), (N, 2) -> (N,) bool."""
-        return shapely.covers(self.free, _segments(a, b))
+        """Whether each segment a[i]→b[i] is covered by the free space. (N, 2), (N, 2) -> (N,) bool.
+
+        On maps with a dense boundary (occupancy grids), where ``covers`` of a segment
+        crossing an obstacle is dear, long segments are first screened by the raster of
+        :meth:`chords_free`.
+        """
+        raster = self._core_raster()
+        if not raster.certifies:
+            return shapely.covers(self.free, _segments(a, b))
+        a = np.asarray(a, dtype=float).reshape(-1, 2)
+        b = np.asarray(b, dtype=float).reshape(-1, 2)
+        long = np.flatnonzero(raster.worth_screening(a, b))
+        blocked = long[raster.blocked(a[long], b[long])]
+        if len(blocked) == 0:
+            return shapely.covers(self.free, _segments(a, b))
+        free = np.ones(len(a), bool)
+        free[blocked] = False
+        test = np.flatnonzero(free)
+        free[test] = shapely.covers(self.free, _segments(a[test], b[test]))
+        return free
 
     def chords_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """:meth:`segments_free`, faster when most segments are blocked (long chords across the
@@ -258,23 +276,28 @@ class World:
 
         A segment that meets the obstacles' *core* — everything outside the free space
         eroded by a hair, so strictly inside an obstacle or beyond the border — enters an
-        obstacle: most are rejected by a raster of the cells inside the core
-        (:class:`~.core_raster.CoreRaster`), the rest by a prepared ``intersects``. Only the
-        others, free ones and ones grazing an obstacle within the hair, need the exact
-        ``covers``.
+        obstacle: on maps with a dense boundary most are rejected by a raster of the cells
+        inside the core (:class:`~.core_raster.CoreRaster`), the others by a prepared
+        ``intersects``. Only the rest, free ones and ones grazing an obstacle within the
+        hair, need the exact ``covers``.
         """
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
-        free = np.zeros(len(a), bool)
-        maybe = np.flatnonzero(~self._core_raster().blocked(a, b))
-        lines = _segments(a[maybe], b[maybe])
-        untouched = ~shapely.intersects(self._obstacle_core(), lines)
-        free[maybe[untouched]] = shapely.covers(self.free, lines[untouched])
-        return free
+        raster = self._core_raster()
+        maybe = np.flatnonzero(~raster.blocked(a, b)) if raster.certifies else None
+        lines = _segments(a, b) if maybe is None else _segments(a[maybe], b[maybe])
+        free = ~shapely.intersects(self._obstacle_core(), lines)
+        free[free] = shapely.covers(self.free, lines[free])
+        if maybe is None:
+            return free
+        out = np.zeros(len(a), bool)
+        out[maybe] = free
+        return out
 
     def _core_raster(self) -> CoreRaster:
         """The raster of the cells inside :meth:`_obstacle_core` (built on first use)."""
-        return self.cached("core raster", lambda: CoreRaster(self._obstacle_core(), self.bounds))
+        return self.cached("core raster", lambda: CoreRaster(
+            self._obstacle_core(), self.free.bounds, shapely.get_num_coordinates(self.boundary)))
 
     def _obstacle_core(self) -> BaseGeometry:
         """Points at least a hair (1e-6 of the map extent) inside the complement of the
