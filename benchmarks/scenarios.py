@@ -126,16 +126,16 @@ def load_scenario(name: str, maps_dir: str | os.PathLike | None = None) -> Scena
 
 def _nav2_case(map_name: str, case: int, maps_dir) -> Scenario:
     """Case ``case`` of ``bench_realmaps.py`` on nav2's map ``map_name``, robot radius 0.2 m."""
-    from benchmarks.bench_realmaps import CASE_RADIUS, map_cases
+    from benchmarks.bench_realmaps import CASE_RADIUS, make_cases, read_raw_grid
     from moea_planner.maps import load_map
 
-    folder = (Path(maps_dir) if maps_dir is not None else default_maps_dir()) / "nav2"
-    if not (folder / f"{map_name}.yaml").is_file():
-        raise ValueError(f"nav2 map not found at {folder / (map_name + '.yaml')}: pass "
-                         f"--maps-dir or set {MAPS_ENV} to the shared maps folder")
-    grid, cases, _ = map_cases(folder, map_name, NAV2_CASES)
+    path = (Path(maps_dir) if maps_dir is not None else default_maps_dir()) / "nav2" / f"{map_name}.yaml"
+    if not path.is_file():
+        raise ValueError(f"nav2 map not found at {path}: pass --maps-dir or set {MAPS_ENV} "
+                         "to the shared maps folder")
+    grid = read_raw_grid(path)
     world = load_map(grid.yaml_path, robot_radius=CASE_RADIUS).world
-    c = cases[case]
+    c = make_cases(grid, world, NAV2_CASES)[case]
     return Scenario(f"{map_name}-{case}", world, np.asarray(c.start, float),
                     np.asarray(c.goal, float), None, None, str(grid.yaml_path))
 

@@ -51,6 +51,9 @@ BLOCK = 4
 #: on depot) at ~0.6 µs per segment.
 SAMPLES = 16
 
+#: Where along a segment (0 = a, 1 = b) the samples lie.
+_SAMPLE_FRACTIONS = (np.arange(SAMPLES) + 0.5) / SAMPLES
+
 
 class CoreRaster:
     """Cells of a regular grid over the free space's bounds that the obstacle core contains.
@@ -72,23 +75,22 @@ class CoreRaster:
         count."""
         xmin, ymin, xmax, ymax = (float(v) for v in bounds)
         self.origin = np.array([xmin, ymin])
+        # A World's free space has a positive area, so a positive extent and cell.
         self.cell = max(xmax - xmin, ymax - ymin) / cells_per_side
-        nx = max(1, math.ceil((xmax - xmin) / self.cell)) if self.cell > 0 else 1
-        ny = max(1, math.ceil((ymax - ymin) / self.cell)) if self.cell > 0 else 1
+        nx = max(1, math.ceil((xmax - xmin) / self.cell))
+        ny = max(1, math.ceil((ymax - ymin) / self.cell))
         self.inside = np.zeros((nx, ny), bool)
         self.certifies = False
-        if (core.is_empty or not self.cell > 0
-                or boundary_vertices < MIN_VERTICES_PER_CELL * self.inside.size):
+        if core.is_empty or boundary_vertices < MIN_VERTICES_PER_CELL * self.inside.size:
             return
         # Blocks of BLOCK × BLOCK cells first: solid regions (unknown space round a SLAM map)
         # are certified a block at a time, and only the other blocks' cells one by one.
         block_shape = (math.ceil(nx / BLOCK), math.ceil(ny / BLOCK))
-        blocks = _boxes_inside(core, self.origin, BLOCK * self.cell, block_shape,
+        blocks = _boxes_inside(core, self.origin, BLOCK * self.cell, block_shape[1],
                                np.arange(block_shape[0] * block_shape[1])).reshape(block_shape)
         self.inside[:] = np.repeat(np.repeat(blocks, BLOCK, axis=0), BLOCK, axis=1)[:nx, :ny]
         rest = np.flatnonzero(~self.inside)
-        self.inside.reshape(-1)[rest] = _boxes_inside(core, self.origin, self.cell, (nx, ny),
-                                                      rest)
+        self.inside.reshape(-1)[rest] = _boxes_inside(core, self.origin, self.cell, ny, rest)
         self.certifies = bool(self.inside.any())
 
     def worth_screening(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -102,7 +104,7 @@ class CoreRaster:
         segment provably enters an obstacle. (N, 2), (N, 2) -> (N,) bool; False says nothing."""
         if len(a) == 0 or not self.certifies:
             return np.zeros(len(a), bool)
-        fractions = (np.arange(SAMPLES) + 0.5) / SAMPLES
+        fractions = _SAMPLE_FRACTIONS
         nx, ny = self.inside.shape
         scale = 1.0 / self.cell
         # Cell indices of the samples, per axis: (N, SAMPLES). Clipped into the grid: a sample
@@ -115,11 +117,12 @@ class CoreRaster:
         return self.inside[i, j].any(axis=1)
 
 
-def _boxes_inside(core: BaseGeometry, origin: np.ndarray, size: float, shape: tuple[int, int],
+def _boxes_inside(core: BaseGeometry, origin: np.ndarray, size: float, columns: int,
                   which: np.ndarray) -> np.ndarray:
-    """Whether ``core`` contains the square boxes of side ``size`` at the flat indices
-    ``which`` (K,) of a grid of ``shape`` boxes from ``origin``: (K,) bool."""
-    i, j = np.divmod(which, shape[1])
+    """Whether ``core`` contains the square boxes of side ``size`` at the flat (row-major)
+    indices ``which`` (K,) of a grid of boxes from ``origin`` with ``columns`` boxes along y:
+    (K,) bool."""
+    i, j = np.divmod(which, columns)
     lo_x, lo_y = origin[0] + size * i, origin[1] + size * j
     # Only a box whose centre is in the core can lie inside it: the cheap point test picks
     # the candidates for the exact box test.
