@@ -8,9 +8,10 @@ goal (28, 13), the paper's defaults: 80 x 100), per seed:
    a new World of the grid's obstacles plus the box, as the node builds it
    (``moea_planner/ros/worker.py`` ``build_world``), prepared with ``prepare_world`` (the node
    does that on the map's arrival, before any request);
-3. a cold replan on the new World and a warm replan seeded with the first plan's set
+3. a cold replan and a warm replan seeded with the first plan's set
    (``Planner(..., initial_paths=first)``: re-anchored, repaired or dropped where they
-   now collide), same seed, each stepped one generation at a time.
+   now collide), same seed, each stepped one generation at a time, each on its own copy of
+   the new World (built and prepared alike), so that neither finds caches the other built.
 
 Reported per seed: the cold replan's time and final hypervolume (HV), the time at which the
 warm replan's repository first reaches that HV (time to the end of that generation,
@@ -73,15 +74,20 @@ def stepped(planner: Planner) -> tuple[list[float], list[np.ndarray]]:
 def run_seed(world: World, config: PlannerConfig, seed: int) -> dict:
     first = plan(world, START, GOAL, config, rng=seed)
     obstacle = box_across(first.best_path)
-    changed = World(world.original_border, list(world.original_obstacles) + [obstacle],
+
+    def changed() -> World:
+        new = World(world.original_border, list(world.original_obstacles) + [obstacle],
                     robot_radius=RADIUS)
-    prepare_world(changed, config)
+        prepare_world(new, config)
+        return new
+
+    cold_world, warm_world = changed(), changed()
     t0 = time.perf_counter()
-    cold_planner = Planner(changed, START, GOAL, config, rng=seed)
+    cold_planner = Planner(cold_world, START, GOAL, config, rng=seed)
     build_cold = time.perf_counter() - t0
     cold_times, cold_fronts = stepped(cold_planner)
     t0 = time.perf_counter()
-    warm_planner = Planner(changed, START, GOAL, config, rng=seed, initial_paths=first)
+    warm_planner = Planner(warm_world, START, GOAL, config, rng=seed, initial_paths=first)
     build_warm = time.perf_counter() - t0
     warm_times, warm_fronts = stepped(warm_planner)
     ideal, nadir = paper_reference_points(cold_fronts + warm_fronts, START, GOAL)

@@ -6,9 +6,18 @@ the last Pareto set is a better start than random paths, except where it now col
 that now lie inside an obstacle, and sends each segment that now crosses an obstacle round
 it: along the shorter side of the convex hull of that obstacle (the hole of the free space
 the segment enters, grown by the path's previous clearance where there is room) and the
-segment's ends, which is the shortest way round a convex obstacle and a good guess round any
-other. A path that still collides (the detour meets another obstacle, or the obstacle touches
-the border, so there is no way round it) is dropped.
+detour's two ends, which is the shortest way round a convex obstacle and a good guess round
+any other. The detour starts and ends :data:`DETOUR_REACH` rotation points before and after
+the colliding segment where that stays free (the path leaves its old line early, as a new
+plan's paths do), else at the segment's own ends, and its corners are cut
+(:func:`cut_corners`, :data:`SMOOTHING_ROUNDS` rounds) where that stays free: a hull's corners
+turn by tens of degrees, and those turns would make every repaired path far rougher than the
+plan it came from. A path that still collides (the detour meets another obstacle, or the
+obstacle touches the border, so there is no way round it) is dropped.
+
+Measured on nav2's depot with a 1 m box across the best route (``benchmarks/bench_replan.py``):
+hugging detours at the segment's ends left the warm replan's hypervolume below the cold
+replan's for all 100 generations on 7 of 10 seeds; the early, smoothed detours start it above.
 """
 from __future__ import annotations
 
@@ -23,10 +32,27 @@ from .world import World
 #: clearance first, then hugging the obstacle.
 _GROWTHS = (1.0, 0.0)
 
+#: Rotation points a detour may skip on each side of the colliding segment, tried in order.
+DETOUR_REACH = (3, 0)
+
+#: Corner-cutting rounds applied to each detour (each doubles its corners and halves
+#: their turning angles).
+SMOOTHING_ROUNDS = 4
+
+#: Most colliding paths repaired (evenly spaced over the earlier set, which comes sorted by
+#: length); the paths still free are all kept. A detour costs ~3 ms on depot, and repairing
+#: all 300 of a full set took longer than the generations it saved.
+MAX_REPAIRED = 128
+
+#: Detours per path at most (a path crossing more new obstacles than this is dropped).
+_MAX_DETOURS = 16
+
 
 def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clearances=None, *,
                  checkpoint: Checkpoint = no_checkpoint) -> list[np.ndarray]:
-    """The feasible repaired versions of ``paths`` ((N_k, 2) arrays) in ``world``, in order.
+    """The feasible repaired versions of ``paths`` ((N_k, 2) arrays) in ``world``, in order:
+    every path still free once re-anchored, and of those that now collide at most
+    :data:`MAX_REPAIRED`, evenly spaced, each repaired or dropped.
 
     Args:
         clearances: (K,) the paths' previous clearances (map units; grow the detours by
@@ -35,16 +61,36 @@ def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clear
     if len(paths) == 0:
         return []
     holes = _holes(world)
-    out = []
+    anchored = []
     for k, path in enumerate(paths):
         if k % 32 == 0:
             checkpoint()
         path = _anchored(world, np.asarray(path, float).reshape(-1, 2), start, goal)
-        if path is None:
-            continue
-        if not world.path_free(path):
-            clearance = 0.0 if clearances is None else max(float(clearances[k]), 0.0)
-            path = _detoured(world, path, holes, clearance)   # free where not None
+        if path is not None:
+            anchored.append((k, path))
+    if not anchored:
+        return []
+    checkpoint()
+    # Every segment of every path in one query (a GEOS call per segment cost ~80 µs each).
+    free = world.segments_free(np.concatenate([path[:-1] for _, path in anchored]),
+                               np.concatenate([path[1:] for _, path in anchored]))
+    ends = np.cumsum([len(path) - 1 for _, path in anchored])
+    masks = np.split(free, ends[:-1])
+    colliding = [i for i, mask in enumerate(masks) if not mask.all()]
+    if len(colliding) > MAX_REPAIRED:
+        colliding = [colliding[k] for k in
+                     np.linspace(0, len(colliding) - 1, MAX_REPAIRED).round().astype(int)]
+    repaired = {}
+    for n, i in enumerate(colliding):
+        if n % 32 == 0:
+            checkpoint()
+        k, path = anchored[i]
+        clearance = 0.0 if clearances is None else max(float(clearances[k]), 0.0)
+        repaired[i] = _detoured(world, path, masks[i], holes, clearance)   # free where not None
+    out = []
+    for i, (_, path) in enumerate(anchored):
+        if not masks[i].all():
+            path = repaired.get(i)          # None: not among those repaired, or no way round
         if path is not None:
             out.append(path)
     return out
@@ -67,34 +113,70 @@ def _holes(world: World):
     return polys, shapely.STRtree(polys) if polys else None
 
 
-def _detoured(world: World, path: np.ndarray, holes, clearance: float) -> np.ndarray | None:
-    """The path with every colliding segment sent round the hole it enters."""
+def _detoured(world: World, path: np.ndarray, segment_free: np.ndarray, holes,
+              clearance: float) -> np.ndarray | None:
+    """The path (N, 2) with every colliding segment (``segment_free`` (N - 1,) False) sent
+    round the hole it enters; None if one has no free way round."""
     polys, tree = holes
     if tree is None:
         return None
-    points = [path[0]]
-    for p, q in zip(path[:-1], path[1:]):
-        if world.segments_free(p[None], q[None])[0]:
-            points.append(q)
-            continue
-        hit = tree.query(LineString([p, q]), predicate="intersects")
+    for _ in range(_MAX_DETOURS):
+        blocked = np.flatnonzero(~segment_free)
+        if len(blocked) == 0:
+            return path
+        i = int(blocked[0])
+        hit = tree.query(LineString(path[i:i + 2]), predicate="intersects")
         if len(hit) == 0:
             return None                      # the segment leaves the border: no way round
-        detour = None
-        hit_union = shapely.union_all([polys[i] for i in hit])
-        for growth in _GROWTHS:
-            obstacle = hit_union
-            if growth * clearance > 0:
-                obstacle = obstacle.buffer(growth * clearance, quad_segs=2)
-            detour = _round(obstacle, p, q)
-            if detour is not None and world.path_free(np.vstack([p, *detour, q])):
-                break
-            detour = None
-        if detour is None:
+        found = _free_detour(world, path, i, shapely.union_all([polys[k] for k in hit]),
+                             clearance)
+        if found is None:
             return None
-        points.extend(detour)
-        points.append(q)
-    return np.array(points)
+        first, last, detour = found
+        path = np.vstack([path[:first], detour, path[last + 1:]])
+        segment_free = np.r_[segment_free[:first], np.ones(len(detour) - 1, bool),
+                             segment_free[last:]]
+    return None
+
+
+def _free_detour(world: World, path: np.ndarray, i: int, obstacle, clearance: float):
+    """A free replacement for path[first:last + 1] round ``obstacle``, which segment i
+    crosses: (first, last, points (M, 2) from path[first] to path[last]), or None. Smoothed
+    where that stays free, the corners where the detour leaves and rejoins the path included."""
+    for reach in DETOUR_REACH:
+        first, last = max(i - reach, 0), min(i + 1 + reach, len(path) - 1)
+        for growth in _GROWTHS:
+            grown = obstacle.buffer(growth * clearance, quad_segs=2) if growth * clearance > 0 \
+                else obstacle
+            chain = _round(grown, path[first], path[last])
+            if chain is None:
+                continue
+            detour = np.vstack([path[first], *chain, path[last]])
+            outer_first, outer_last = max(first - 1, 0), min(last + 1, len(path) - 1)
+            smooth = np.vstack([path[outer_first:first], detour, path[last + 1:outer_last + 1]])
+            for _ in range(SMOOTHING_ROUNDS):
+                smooth = cut_corners(smooth)
+            if world.path_free(smooth):
+                return outer_first, outer_last, smooth
+            if world.path_free(detour):
+                return first, last, detour
+    return None
+
+
+def cut_corners(points: np.ndarray) -> np.ndarray:
+    """One round of corner cutting, ends kept: (N, 2) -> (2N - 2, 2). Each interior corner
+    becomes two points on its edges, a quarter of the shorter edge away from it, so the turn
+    splits into two of about half the angle while the path stays within a fraction of its
+    short edges of where it was (Chaikin's cuts at a quarter of *each* edge would cut a
+    corner between a long and a short edge by a quarter of the long one)."""
+    edges = np.diff(points, axis=0)                                   # (N - 1, 2)
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    cut = 0.25 * np.minimum(lengths[:-1], lengths[1:])                # (N - 2,)
+    corners = points[1:-1]
+    before = corners - edges[:-1] * (cut / lengths[:-1])[:, None]
+    after = corners + edges[1:] * (cut / lengths[1:])[:, None]
+    cuts = np.stack([before, after], axis=1).reshape(-1, 2)
+    return np.vstack([points[0], cuts, points[-1]])
 
 
 def _round(obstacle, p: np.ndarray, q: np.ndarray) -> list[np.ndarray] | None:
