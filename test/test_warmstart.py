@@ -55,6 +55,8 @@ def test_corner_cutting_halves_each_turn_on_the_edges():
     # A quarter of the shorter edge (1) from each corner, on the edges.
     assert cut[1:5].tolist() == [[3.75, 0.0], [4.0, 0.25], [4.0, 0.75], [4.25, 1.0]]
     assert turning_angles(cut) == pytest.approx([45.0, 45.0, 45.0, 45.0])
+    repeated = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    assert np.array_equal(cut_corners(repeated), repeated)       # no direction to cut along
 
 
 def test_only_max_repaired_colliding_paths_are_mended_the_free_ones_all_kept(monkeypatch):
@@ -67,3 +69,12 @@ def test_only_max_repaired_colliding_paths_are_mended_the_free_ones_all_kept(mon
     assert sum(any(np.array_equal(r, f) for r in repaired) for f in free) == 2
     assert len(repaired) == 4                      # both free ones, two of the five mended
     assert all(independent_path_free(changed, p) for p in repaired)
+
+
+def test_re_anchoring_dropping_and_no_way_round():
+    wall = World.from_coordinates([_box(9, 0, 11, 10)], bounds=[0, 0, 20, 10])   # splits the map
+    path = np.array([[1.0, 5.0], [10.0, 5.0], [19.0, 5.0]])        # its middle point in the wall
+    assert repair_paths(wall, np.array([1.0, 5.0]), np.array([19.0, 5.0]), [path]) == []
+    free = World.from_coordinates([], bounds=[0, 0, 20, 10])
+    moved = repair_paths(free, np.array([1.5, 5.0]), np.array([18.0, 5.0]), [path])
+    assert [p.tolist() for p in moved] == [[[1.5, 5.0], [10.0, 5.0], [18.0, 5.0]]]

@@ -168,9 +168,12 @@ def cut_corners(points: np.ndarray) -> np.ndarray:
     becomes two points on its edges, a quarter of the shorter edge away from it, so the turn
     splits into two of about half the angle while the path stays within a fraction of its
     short edges of where it was (Chaikin's cuts at a quarter of *each* edge would cut a
-    corner between a long and a short edge by a quarter of the long one)."""
+    corner between a long and a short edge by a quarter of the long one). A polyline with a
+    zero-length edge has a corner without a direction and is returned as it is."""
     edges = np.diff(points, axis=0)                                   # (N - 1, 2)
     lengths = np.hypot(edges[:, 0], edges[:, 1])
+    if not (lengths > 0).all():
+        return points
     cut = 0.25 * np.minimum(lengths[:-1], lengths[1:])                # (N - 2,)
     corners = points[1:-1]
     before = corners - edges[:-1] * (cut / lengths[:-1])[:, None]
