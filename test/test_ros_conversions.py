@@ -129,6 +129,13 @@ def test_every_error_maps_to_its_code_with_the_message(exc, code):
     assert got == code and str(exc) in text
 
 
+def test_an_error_text_that_starts_with_its_label_is_not_labelled_twice():
+    exc = NoValidPathError("no valid path: start (0, 1) and goal (7, 1) lie in different "
+                           "connected regions of the free space")
+    assert error_code(exc) == (Codes.NO_VALID_PATH, str(exc))
+    assert error_code(NoValidPathError("x")) == (Codes.NO_VALID_PATH, "no valid path: x")
+
+
 def _result(n=5, best=2, routes=None):
     """n paths whose objectives come in reverse length order (the message sorts them: message
     path i has length 10 + i, safety -1 - i, smoothness 5 i deg, so path 1 is the knee);

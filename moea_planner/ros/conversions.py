@@ -100,11 +100,14 @@ def error_code(exc: BaseException) -> tuple[int, str]:
     """The error code and message for an error raised while planning (the values of
     ``PlanParetoSet.Response`` and ``ComputeParetoSet.Result``).
 
-    Anything unexpected maps to UNKNOWN with the exception's type and text, never a traceback.
+    The message is the code's label and the exception's text (the label once: some texts
+    already start with it). Anything unexpected maps to UNKNOWN with the exception's type and
+    text, never a traceback.
     """
     for kind, code, label in _ERROR_CODES:
         if isinstance(exc, kind):
-            return code, f"{label}: {exc}"
+            text = str(exc)
+            return code, text if text.startswith(label) else f"{label}: {text}"
     return Codes.UNKNOWN, f"unexpected error {type(exc).__name__}: {exc}"
 
 
