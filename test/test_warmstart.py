@@ -78,3 +78,23 @@ def test_re_anchoring_dropping_and_no_way_round():
     free = World.from_coordinates([], bounds=[0, 0, 20, 10])
     moved = repair_paths(free, np.array([1.5, 5.0]), np.array([18.0, 5.0]), [path])
     assert [p.tolist() for p in moved] == [[[1.5, 5.0], [10.0, 5.0], [18.0, 5.0]]]
+
+
+def test_the_repair_polls_its_checkpoint_and_stops_when_it_fires():
+    changed = World.from_coordinates([_box(9, 3, 11, 7)], bounds=[0, 0, 20, 10])
+    start, goal = np.array([1.0, 5.0]), np.array([19.0, 5.0])
+    crossing = [np.array([start, [10.0, 5.0 + dy], goal]) for dy in np.linspace(-1.5, 1.5, 40)]
+    polls = []
+    assert len(repair_paths(changed, start, goal, crossing, checkpoint=lambda: polls.append(1))) > 0
+    assert len(polls) >= len(crossing) / warmstart._REPAIRS_PER_POLL
+
+    class Fired(Exception):
+        pass
+
+    def fires_on_the_third_poll():
+        polls.append(1)
+        if len(polls) == 3:
+            raise Fired
+    polls.clear()
+    with pytest.raises(Fired):
+        repair_paths(changed, start, goal, crossing, checkpoint=fires_on_the_third_poll)

@@ -47,6 +47,11 @@ MAX_REPAIRED = 128
 #: Detours per path at most (a path crossing more new obstacles than this is dropped).
 _MAX_DETOURS = 16
 
+#: Segments per freedom query and repairs between two polls of the budget: each about 20 ms
+#: on depot (a repair takes ~3 ms), within a budget's allowed overshoot.
+_SEGMENTS_PER_QUERY = 2048
+_REPAIRS_PER_POLL = 8
+
 
 def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clearances=None, *,
                  checkpoint: Checkpoint = no_checkpoint) -> list[np.ndarray]:
@@ -70,10 +75,15 @@ def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clear
             anchored.append((k, path))
     if not anchored:
         return []
-    checkpoint()
-    # Every segment of every path in one query (a GEOS call per segment cost ~80 µs each).
-    free = world.segments_free(np.concatenate([path[:-1] for _, path in anchored]),
-                               np.concatenate([path[1:] for _, path in anchored]))
+    # The segments of all paths in a few queries (a GEOS call per segment cost ~80 µs each),
+    # in chunks so that the budget is polled every few tens of milliseconds.
+    a = np.concatenate([path[:-1] for _, path in anchored])
+    b = np.concatenate([path[1:] for _, path in anchored])
+    free = np.empty(len(a), bool)
+    for lo in range(0, len(a), _SEGMENTS_PER_QUERY):
+        checkpoint()
+        free[lo:lo + _SEGMENTS_PER_QUERY] = world.segments_free(a[lo:lo + _SEGMENTS_PER_QUERY],
+                                                                b[lo:lo + _SEGMENTS_PER_QUERY])
     ends = np.cumsum([len(path) - 1 for _, path in anchored])
     masks = np.split(free, ends[:-1])
     colliding = [i for i, mask in enumerate(masks) if not mask.all()]
@@ -82,7 +92,7 @@ def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clear
                      np.linspace(0, len(colliding) - 1, MAX_REPAIRED).round().astype(int)]
     repaired = {}
     for n, i in enumerate(colliding):
-        if n % 32 == 0:
+        if n % _REPAIRS_PER_POLL == 0:
             checkpoint()
         k, path = anchored[i]
         clearance = 0.0 if clearances is None else max(float(clearances[k]), 0.0)
