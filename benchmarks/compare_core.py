@@ -84,6 +84,10 @@ def wall(base: Path, new: Path, names: list[str], rounds: int, seeds: int, maps:
               f"{statistics.median(pairs):>8.3f}  ({min(pairs):.3f}-{max(pairs):.3f})")
 
 
+class RunFailed(RuntimeError):
+    """A counted run exited with an error (its last message line says why)."""
+
+
 def instructions(root: Path, name: str, maps: str, python: str) -> float:
     """Millions of instructions for generations 2..31 of seed 1 on scenario ``name``."""
     counts = []
@@ -91,7 +95,10 @@ def instructions(root: Path, name: str, maps: str, python: str) -> float:
         code = _COUNTED.format(root=str(root), name=name, maps=maps, generations=generations)
         out = subprocess.run(["valgrind", "--tool=callgrind", "--trace-children=yes",
                               "--callgrind-out-file=/dev/null", python, "-c", code],
-                             capture_output=True, text=True, cwd=root, check=True)
+                             capture_output=True, text=True, cwd=root)
+        if out.returncode != 0:
+            lines = [line for line in out.stderr.splitlines() if line and not line.startswith("==")]
+            raise RunFailed(f"{name} in {root} failed: {lines[-1] if lines else 'no message'}")
         counts.append(int(re.findall(r"Collected : (\d+)", out.stderr)[-1]))
     return (counts[0] - counts[1]) / 1e6
 
@@ -121,8 +128,12 @@ def main(argv=None) -> int:
     print(f"{'scenario':<16}{'base M':>9}{'new M':>9}{'ratio':>8}  (instructions, generations 2-31, seed 1)")
     with ThreadPoolExecutor(2) as pool:       # counts do not depend on the load: run both at once
         for n in names:
-            b, w = pool.map(lambda job: instructions(job[0].resolve(), n, args.maps_dir, job[1]),
-                            ((args.base, args.base_python), (args.new, sys.executable)))
+            try:
+                b, w = pool.map(lambda job: instructions(job[0].resolve(), n, args.maps_dir, job[1]),
+                                ((args.base, args.base_python), (args.new, sys.executable)))
+            except RunFailed as exc:
+                print(f"compare_core: {exc}", file=sys.stderr)
+                return 1
             print(f"{n:<16}{b:>9.0f}{w:>9.0f}{w / b:>8.3f}", flush=True)
     return 0
 
