@@ -17,7 +17,8 @@ obstacle touches the border, so there is no way round it) is dropped.
 
 Measured on nav2's depot with a 1 m box across the best route (``benchmarks/bench_replan.py``):
 hugging detours at the segment's ends left the warm replan's hypervolume below the cold
-replan's for all 100 generations on 7 of 10 seeds; the early, smoothed detours start it above.
+replan's for all 100 generations on 7 of 10 seeds; with the early, smoothed detours it reaches
+the cold replan's final hypervolume within three generations on every seed.
 """
 from __future__ import annotations
 
