@@ -6,7 +6,7 @@ from moea_planner.core import World, warmstart
 from moea_planner.core.objectives import turning_angles
 from moea_planner.core.warmstart import DETOUR_REACH, cut_corners, repair_paths
 
-from core_worlds import independent_clearance, independent_path_free
+from core_worlds import independent_clearance, independent_path_free, random_world
 
 
 def _box(x0, y0, x1, y1):
@@ -98,3 +98,33 @@ def test_the_repair_polls_its_checkpoint_and_stops_when_it_fires():
     polls.clear()
     with pytest.raises(Fired):
         repair_paths(changed, start, goal, crossing, checkpoint=fires_on_the_third_poll)
+
+
+def test_wild_earlier_paths_come_out_feasible_anchored_and_without_repeats():
+    """Random worlds and random earlier paths (doubling back, repeated points, NaN): every
+    repaired path is free by an independent check, runs from the new start to the new goal
+    and repeats no point consecutively (a corner that reverses once cut into two equal points)."""
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(140):   # seed 7's case 130 has such a corner
+        world = random_world(rng, int(rng.integers(1, 15)), size=10.0)
+        start, goal = rng.uniform(-1, 11, (2, 2))
+        if not world.is_free(np.array([start, goal])).all():
+            continue
+        paths = []
+        for _ in range(int(rng.integers(0, 12))):
+            middle = int(rng.integers(0, 8))
+            path = np.vstack([rng.uniform(-1, 11, 2), rng.uniform(-1, 11, (middle, 2)),
+                              rng.uniform(-1, 11, 2)])
+            if rng.random() < 0.1:
+                path[rng.integers(len(path))] = np.nan
+            if rng.random() < 0.1:
+                path = np.repeat(path, 2, axis=0)
+            paths.append(path)
+        clearances = rng.uniform(0, 2, len(paths)) if rng.random() < 0.5 else None
+        for path in repair_paths(world, start, goal, paths, clearances):
+            assert np.isfinite(path).all() and independent_path_free(world, path)
+            assert (path[0] == start).all() and (path[-1] == goal).all()
+            assert (np.diff(path, axis=0) != 0).any(axis=1).all()
+            checked += 1
+    assert checked > 250

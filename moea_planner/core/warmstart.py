@@ -113,9 +113,13 @@ def _anchored(world: World, path: np.ndarray, start, goal) -> np.ndarray | None:
     middle = path[1:-1]
     if len(middle):
         middle = middle[world.is_free(middle)]
-    out = np.vstack([start, middle, goal])
-    out = out[np.r_[True, (np.diff(out, axis=0) != 0).any(axis=1)]]
+    out = _distinct(np.vstack([start, middle, goal]))
     return out if len(out) >= 2 else None
+
+
+def _distinct(points: np.ndarray) -> np.ndarray:
+    """points (N, 2) without consecutive repeats (each run kept once)."""
+    return points[np.r_[True, (np.diff(points, axis=0) != 0).any(axis=1)]]
 
 
 def _holes(world: World):
@@ -167,6 +171,7 @@ def _free_detour(world: World, path: np.ndarray, i: int, obstacle, clearance: fl
             smooth = np.vstack([path[outer_first:first], detour, path[last + 1:outer_last + 1]])
             for _ in range(SMOOTHING_ROUNDS):
                 smooth = cut_corners(smooth)
+            smooth = _distinct(smooth)          # a reversing corner's two cuts coincide
             if world.path_free(smooth):
                 return outer_first, outer_last, smooth
             if world.path_free(detour):
