@@ -172,9 +172,12 @@ def _free_detour(world: World, path: np.ndarray, i: int, obstacle, clearance: fl
             for _ in range(SMOOTHING_ROUNDS):
                 smooth = cut_corners(smooth)
             smooth = _distinct(smooth)          # a reversing corner's two cuts coincide
-            if world.path_free(smooth):
+            # Both candidates' segments in one query.
+            free = world.segments_free(np.vstack([smooth[:-1], detour[:-1]]),
+                                       np.vstack([smooth[1:], detour[1:]]))
+            if free[:len(smooth) - 1].all():
                 return outer_first, outer_last, smooth
-            if world.path_free(detour):
+            if free[len(smooth) - 1:].all():
                 return first, last, detour
     return None
 
@@ -201,16 +204,24 @@ def cut_corners(points: np.ndarray) -> np.ndarray:
 def _round(obstacle, p: np.ndarray, q: np.ndarray) -> list[np.ndarray] | None:
     """The vertices between p and q along the shorter side of the convex hull of the obstacle
     and the two points; None when p or q is not on that hull (inside a pocket of it)."""
-    hull = shapely.convex_hull(shapely.union(obstacle, shapely.multipoints([p, q])))
+    # The hull of a polygon is the hull of its vertices (a multipoint hull, no overlay).
+    hull = shapely.convex_hull(shapely.multipoints(
+        np.vstack([shapely.get_coordinates(obstacle), p, q])))
     if not isinstance(hull, Polygon):
         return None
-    coords = [tuple(c) for c in np.asarray(hull.exterior.coords)[:-1]]
-    try:
-        i, j = coords.index(tuple(p)), coords.index(tuple(q))
-    except ValueError:
+    coords = np.asarray(hull.exterior.coords)[:-1]
+    at_p = np.flatnonzero((coords == p).all(axis=1))
+    at_q = np.flatnonzero((coords == q).all(axis=1))
+    if len(at_p) == 0 or len(at_q) == 0:
         return None
-    n = len(coords)
-    forward = [coords[(i + k) % n] for k in range(1, (j - i) % n)]
-    backward = [coords[(i - k) % n] for k in range(1, (i - j) % n)]
-    chain = min((forward, backward), key=lambda c: LineString([p, *c, q]).length)
-    return [np.asarray(c, float) for c in chain]
+    i, j, n = int(at_p[0]), int(at_q[0]), len(coords)
+    forward = coords[(i + np.arange(1, (j - i) % n)) % n]
+    backward = coords[(i - np.arange(1, (i - j) % n)) % n]
+    chain = min((forward, backward), key=lambda c: _length(np.vstack([p, c, q])))
+    return list(chain)
+
+
+def _length(points: np.ndarray) -> float:
+    """Length of the polyline points (N, 2), map units."""
+    edges = np.diff(points, axis=0)
+    return float(np.hypot(edges[:, 0], edges[:, 1]).sum())
