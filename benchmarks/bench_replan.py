@@ -22,6 +22,7 @@ union of every front of both replans, so both are measured on one scale. Only th
 ``step()`` calls are timed (the per-generation HV bookkeeping is not).
 
     .venv/bin/python benchmarks/bench_replan.py [--seeds 10] [--map PATH] [--markdown]
+        [--safety path|corridor]
 """
 from __future__ import annotations
 
@@ -121,12 +122,14 @@ def main() -> int:
     parser.add_argument("--map", default=str(DEPOT), help="map_server YAML (default: depot)")
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    parser.add_argument("--safety", choices=("path", "corridor"), default="path",
+                        help="safety measure (default: the library's, path; the node's is corridor)")
     args = parser.parse_args()
     if not Path(args.map).is_file():
         print(f"map not found: {args.map}", file=sys.stderr)
         return 2
     world = load_map(args.map, robot_radius=RADIUS).world
-    config = PlannerConfig()
+    config = PlannerConfig(safety=args.safety)
     prepare_world(world, config)
     rows = []
     for seed in range(args.seeds):
@@ -140,7 +143,7 @@ def main() -> int:
     fmt = (lambda cells: "| " + " | ".join(cells) + " |") if args.markdown else \
         (lambda cells: "  ".join(f"{c:>12}" for c in cells))
     print(f"Warm vs cold replan, {Path(args.map).name} r={RADIUS} m, start {START} goal {GOAL}, "
-          f"a {BOX:g} m box on the best route's midpoint, paper defaults (80 x 100), "
+          f"a {BOX:g} m box on the best route's midpoint, paper defaults (80 x 100), {args.safety} safety, "
           f"{args.seeds} seeds")
     header = ["seed", "cold s", "cold HV", "warm reaches", "warm s", "warm/cold",
               "warm HV (end)", "HV gen 1 c/w", "99 % HV c/w s"]
