@@ -128,3 +128,17 @@ def test_wild_earlier_paths_come_out_feasible_anchored_and_without_repeats():
             assert (np.diff(path, axis=0) != 0).any(axis=1).all()
             checked += 1
     assert checked > 250
+
+
+def test_a_loop_through_a_new_obstacle_is_cut_out():
+    """When the detour's two ends are one point the path loops through the obstacle: the
+    loop goes, and the rest is sent round the obstacle as usual."""
+    changed = World.from_coordinates([_box(9, 3, 11, 7)], bounds=[0, 0, 20, 10])
+    start, goal = np.array([2.0, 5.0]), np.array([19.0, 5.0])
+    loop = np.array([start, [4.0, 8.0], [6.0, 8.5], [8.0, 8.0], [12.0, 5.0], [8.0, 2.0],
+                     [5.0, 2.0], start, goal])
+    # Segment 3 enters the box, and the widest detour would run from loop[0] to loop[7].
+    assert not changed.segments_free(loop[3:4], loop[4:5])[0] and DETOUR_REACH[0] == 3
+    [path] = repair_paths(changed, start, goal, [loop])
+    assert independent_path_free(changed, path) and (np.diff(path, axis=0) != 0).any(axis=1).all()
+    assert not any((path == point).all(axis=1).any() for point in loop[1:7])

@@ -160,6 +160,8 @@ def _free_detour(world: World, path: np.ndarray, i: int, obstacle, clearance: fl
     where that stays free, the corners where the detour leaves and rejoins the path included."""
     for reach in DETOUR_REACH:
         first, last = max(i - reach, 0), min(i + 1 + reach, len(path) - 1)
+        if (path[first] == path[last]).all():       # a loop through the colliding segment
+            return first, last, path[first:first + 1]
         for growth in _GROWTHS:
             grown = obstacle.buffer(growth * clearance, quad_segs=2) if growth * clearance > 0 \
                 else obstacle
