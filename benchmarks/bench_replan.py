@@ -16,7 +16,8 @@ goal (28, 13), the paper's defaults: 80 x 100), per seed:
 Reported per seed: the cold replan's time and final hypervolume (HV), the time at which the
 warm replan's repository first reaches that HV (time to the end of that generation,
 including the warm start's repair and seeding) and that time as a share of the cold
-replan's time (target <= 50 %), and the warm replan's own final HV. HV is
+replan's time (target <= 50 %), the warm replan's own final HV and full time, and both
+replans' HV at half the cold replan's time (what a budget of that much would return). HV is
 ``benchmarks.metrics.hypervolume`` with the paper's reference points (§5) taken from the
 union of every front of both replans, so both are measured on one scale. Only the planners'
 ``step()`` calls are timed (the per-generation HV bookkeeping is not).
@@ -72,6 +73,13 @@ def stepped(planner: Planner) -> tuple[list[float], list[np.ndarray]]:
     return times, fronts
 
 
+def _front_at(t: float, build: float, times: list[float], fronts: list[np.ndarray]):
+    """The repository's objectives after the last generation finished by time ``t`` (s, the
+    planner's construction included), or None if none had."""
+    done = [front for spent, front in zip(times, fronts) if build + spent <= t]
+    return done[-1] if done else None
+
+
 def run_seed(world: World, config: PlannerConfig, seed: int) -> dict:
     first = plan(world, START, GOAL, config, rng=seed)
     obstacle = box_across(first.best_path)
@@ -104,6 +112,9 @@ def run_seed(world: World, config: PlannerConfig, seed: int) -> dict:
             break
     cold_99 = next(build_cold + t for t, f in zip(cold_times, cold_fronts)
                    if hypervolume(f, ideal, nadir) >= 0.99 * cold_hv)
+    half = 0.5 * cold_total                 # the front each replan holds at half the cold time
+    cold_half = _front_at(half, build_cold, cold_times, cold_fronts)
+    warm_half = _front_at(half, build_warm, warm_times, warm_fronts)
     kept = warm_planner.result()
     return {"seed": seed, "first_paths": len(first), "first_best_length": first.objectives[first.best_index, 0],
             "cold_s": cold_total, "cold_hv": cold_hv, "cold_paths": len(cold_planner.result()),
@@ -113,8 +124,14 @@ def run_seed(world: World, config: PlannerConfig, seed: int) -> dict:
             "reached_s": None if reached is None else reached[1],
             "share": None if reached is None else reached[1] / cold_total,
             "cold_99_s": cold_99, "warm_99_s": reached_99,
+            "cold_half_hv": None if cold_half is None else hypervolume(cold_half, ideal, nadir),
+            "warm_half_hv": None if warm_half is None else hypervolume(warm_half, ideal, nadir),
             "warm_gen1_hv": hypervolume(warm_fronts[0], ideal, nadir),
             "cold_gen1_hv": hypervolume(cold_fronts[0], ideal, nadir)}
+
+
+def _hv_text(hv) -> str:
+    return "-" if hv is None else f"{hv:.3f}"
 
 
 def main() -> int:
@@ -146,7 +163,8 @@ def main() -> int:
           f"a {BOX:g} m box on the best route's midpoint, paper defaults (80 x 100), {args.safety} safety, "
           f"{args.seeds} seeds")
     header = ["seed", "cold s", "cold HV", "warm reaches", "warm s", "warm/cold",
-              "warm HV (end)", "HV gen 1 c/w", "99 % HV c/w s"]
+              "warm HV (end)", "warm total s", "HV at ½ cold s c/w", "HV gen 1 c/w",
+              "99 % HV c/w s"]
     print(fmt(header))
     if args.markdown:
         print("|" + "---|" * len(header))
@@ -155,7 +173,9 @@ def main() -> int:
         print(fmt([str(r["seed"]), f"{r['cold_s']:.2f}", f"{r['cold_hv']:.4f}", reached,
                    "-" if r["share"] is None else f"{r['reached_s']:.2f}",
                    "-" if r["share"] is None else f"{r['share'] * 100:.0f} %",
-                   f"{r['warm_hv']:.4f}", f"{r['cold_gen1_hv']:.3f}/{r['warm_gen1_hv']:.3f}",
+                   f"{r['warm_hv']:.4f}", f"{r['warm_total_s']:.2f}",
+                   f"{_hv_text(r['cold_half_hv'])}/{_hv_text(r['warm_half_hv'])}",
+                   f"{r['cold_gen1_hv']:.3f}/{r['warm_gen1_hv']:.3f}",
                    f"{r['cold_99_s']:.2f}/" + ("-" if r["warm_99_s"] is None
                                                 else f"{r['warm_99_s']:.2f}")]))
     shares = [r["share"] for r in rows if r["share"] is not None]
@@ -164,6 +184,9 @@ def main() -> int:
                                 for s in (r["share"] for r in rows)])
     print(f"median warm/cold {median * 100:.0f} %; reached within 50 % on {within}/{len(rows)} "
           f"seeds (target: <= 50 %); median cold {statistics.median(r['cold_s'] for r in rows):.2f} s")
+    print(f"full runs: warm {statistics.median(r['warm_total_s'] for r in rows):.2f} s against "
+          f"cold {statistics.median(r['cold_s'] for r in rows):.2f} s (medians; the warm paths "
+          f"carry more points, so its generations cost more)")
     w99 = [r["warm_99_s"] / r["cold_s"] for r in rows if r["warm_99_s"] is not None]
     print(f"99 % of the cold replan's final HV: cold after a median "
           f"{statistics.median(r['cold_99_s'] / r['cold_s'] for r in rows) * 100:.0f} % of its time; "
