@@ -26,6 +26,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
+from .objectives import path_length
 from .termination import Checkpoint, no_checkpoint
 from .world import World
 
@@ -158,14 +159,15 @@ def _free_detour(world: World, path: np.ndarray, i: int, obstacle, clearance: fl
     """A free replacement for path[first:last + 1] round ``obstacle``, which segment i
     crosses: (first, last, points (M, 2) from path[first] to path[last]), or None. Smoothed
     where that stays free, the corners where the detour leaves and rejoins the path included."""
+    # The grown obstacles do not depend on the reach: built once.
+    grown = [obstacle.buffer(growth * clearance, quad_segs=2) if growth * clearance > 0
+             else obstacle for growth in _GROWTHS]
     for reach in DETOUR_REACH:
         first, last = max(i - reach, 0), min(i + 1 + reach, len(path) - 1)
         if (path[first] == path[last]).all():       # a loop through the colliding segment
             return first, last, path[first:first + 1]
-        for growth in _GROWTHS:
-            grown = obstacle.buffer(growth * clearance, quad_segs=2) if growth * clearance > 0 \
-                else obstacle
-            chain = _round(grown, path[first], path[last])
+        for around in grown:
+            chain = _round(around, path[first], path[last])
             if chain is None:
                 continue
             detour = np.vstack([path[first], *chain, path[last]])
@@ -219,11 +221,5 @@ def _round(obstacle, p: np.ndarray, q: np.ndarray) -> list[np.ndarray] | None:
     i, j, n = int(at_p[0]), int(at_q[0]), len(coords)
     forward = coords[(i + np.arange(1, (j - i) % n)) % n]
     backward = coords[(i - np.arange(1, (i - j) % n)) % n]
-    chain = min((forward, backward), key=lambda c: _length(np.vstack([p, c, q])))
+    chain = min((forward, backward), key=lambda c: path_length(np.vstack([p, c, q])))
     return list(chain)
-
-
-def _length(points: np.ndarray) -> float:
-    """Length of the polyline points (N, 2), map units."""
-    edges = np.diff(points, axis=0)
-    return float(np.hypot(edges[:, 0], edges[:, 1]).sum())
