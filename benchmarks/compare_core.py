@@ -9,14 +9,17 @@ timings taken minutes apart say little about a code change. Two ways around it:
 * ``instructions``: CPU instructions that callgrind counts for generations 2..31 of one
   seeded run (the difference of a 31- and a 1-generation run, so imports and seeding cancel):
   deterministic, independent of the machine's load; needs Debian's ``valgrind``
-  (~1.5 min per checkout and scenario).
+  (~1.5 min per checkout and scenario). With ``--stage seeding``: the seeding and the first
+  generation of a run on a freshly loaded map (a 1-generation run minus loading the map),
+  i.e. what a first plan costs beyond the map's preparation by ``load_map``.
 
     .venv/bin/python benchmarks/compare_core.py BASE_DIR [NEW_DIR] [--mode wall|instructions]
         [--scenarios potholes-E,potholes-B,potholes-C] [--rounds 3] [--seeds 3]
-        [--base-python PY]
+        [--stage generations|seeding] [--base-python PY]
 
 Scenarios: those of ``benchmarks/scenarios.py``, the real-map cases of ``bench_realmaps.py``
-included (``depot-3``: its case 3 on nav2's depot, robot radius 0.2 m).
+included (``depot-3``: its case 3 on nav2's depot, robot radius 0.2 m), and ``random-N``,
+paper_eval's scaling world with N random obstacles.
 
 BASE_DIR and NEW_DIR are checkouts of this repository (``git worktree add /tmp/base REV``);
 NEW_DIR defaults to this one. Both run with this environment's Python and packages, unless
@@ -62,7 +65,8 @@ sys.path.insert(0, {root!r})
 from benchmarks.scenarios import load_scenario
 from moea_planner.core import PlannerConfig, plan
 sc = load_scenario({name!r}, {maps!r})
-plan(sc.world, sc.start, sc.goal, PlannerConfig(generations={generations}), rng=1)
+if {generations}:
+    plan(sc.world, sc.start, sc.goal, PlannerConfig(generations={generations}), rng=1)
 '''
 
 
@@ -88,10 +92,16 @@ class RunFailed(RuntimeError):
     """A counted run exited with an error (its last message line says why)."""
 
 
-def instructions(root: Path, name: str, maps: str, python: str) -> float:
-    """Millions of instructions for generations 2..31 of seed 1 on scenario ``name``."""
+#: Generations of the two counted runs whose difference each ``--stage`` reports (0: the
+#: map is loaded, nothing planned).
+STAGES = {"generations": (31, 1), "seeding": (1, 0)}
+STAGE_LABELS = {"generations": "generations 2-31", "seeding": "seeding + generation 1"}
+
+
+def instructions(root: Path, name: str, maps: str, python: str, stage: str = "generations") -> float:
+    """Millions of instructions of ``stage`` (:data:`STAGES`) for seed 1 on scenario ``name``."""
     counts = []
-    for generations in (31, 1):
+    for generations in STAGES[stage]:
         code = _COUNTED.format(root=str(root), name=name, maps=maps, generations=generations)
         out = subprocess.run(["valgrind", "--tool=callgrind", "--trace-children=yes",
                               "--callgrind-out-file=/dev/null", python, "-c", code],
@@ -111,6 +121,8 @@ def main(argv=None) -> int:
     p.add_argument("--scenarios", default="potholes-E,potholes-B,potholes-C")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--stage", choices=tuple(STAGES), default="generations",
+                   help="what --mode instructions counts (default: generations 2-31)")
     p.add_argument("--maps-dir", default=str(MAPS))
     p.add_argument("--base-python", default=sys.executable,
                    help="interpreter for the base runs (default: this one)")
@@ -125,11 +137,13 @@ def main(argv=None) -> int:
         return 0
     if shutil.which("valgrind") is None:
         p.error("--mode instructions needs valgrind (Debian package 'valgrind')")
-    print(f"{'scenario':<16}{'base M':>9}{'new M':>9}{'ratio':>8}  (instructions, generations 2-31, seed 1)")
+    print(f"{'scenario':<16}{'base M':>9}{'new M':>9}{'ratio':>8}  "
+          f"(instructions, {STAGE_LABELS[args.stage]}, seed 1)")
     with ThreadPoolExecutor(2) as pool:       # counts do not depend on the load: run both at once
         for n in names:
             try:
-                b, w = pool.map(lambda job: instructions(job[0].resolve(), n, args.maps_dir, job[1]),
+                b, w = pool.map(lambda job: instructions(job[0].resolve(), n, args.maps_dir, job[1],
+                                                         args.stage),
                                 ((args.base, args.base_python), (args.new, sys.executable)))
             except RunFailed as exc:
                 print(f"compare_core: {exc}", file=sys.stderr)

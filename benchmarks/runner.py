@@ -15,7 +15,7 @@ from moea_planner.core import PlannerConfig, plan
 
 from .baselines.mopso import MopsoConfig, mopso
 from .baselines.nsga2 import nsga2
-from .scenarios import SCENARIO_NAMES, Scenario, load_scenario
+from .scenarios import PAPER_EVAL_SEED, SCENARIO_NAMES, Scenario, load_scenario
 
 #: Algorithm keys, in report order, and their display names.
 ALGORITHMS = ("moea_planner", "mopso", "nsga2")
@@ -34,7 +34,7 @@ class RunSettings:
         maps_dir: folder holding potholes.txt (None: the default lookup).
     """
 
-    seed: int = 2018
+    seed: int = PAPER_EVAL_SEED
     generations: int = 100
     population: int = 80
     n_waypoints: int = 5

@@ -10,10 +10,13 @@
   algorithms' final sets.
 * ``depot-0`` ... ``depot-4``, ``tb3_world-0`` ... ``tb3_world-4``: the real-map cases of
   ``bench_realmaps.py`` (nav2's maps, read from the shared maps folder's ``nav2/``; its five
-  cases per map, robot radius 0.2 m); no reference points. Not in ``SCENARIO_NAMES`` (the
+  cases per map, robot radius 0.2 m; ``depot-3-r0``: the same case with robot radius 0);
+  no reference points. Not in ``SCENARIO_NAMES`` (the
   paper's evaluation): for ``compare_core.py`` and ``profile_core.py``.
 * :func:`random_obstacle_world`: seeded random convex obstacles in a fixed square, for the
-  scaling study.
+  scaling study; ``random-N`` (``random-1000``) is the world of ``paper_eval``'s scaling run
+  with N obstacles (:func:`scaling_generators`), for ``compare_core.py`` and
+  ``profile_core.py``.
 """
 from __future__ import annotations
 
@@ -44,8 +47,15 @@ BUNDLED = {"scenario_e": "scenario_e.yaml", "narrow_passage": "narrow_passage.ya
 #: nav2 maps whose bench_realmaps cases are scenarios (``depot-3``: its case 3).
 NAV2_MAPS = ("depot", "tb3_world")
 
+#: Suffix of a nav2 case planned with robot radius 0 (``depot-3-r0``).
+_RADIUS_0_SUFFIX = "-r0"
+
 #: Cases per nav2 map (bench_realmaps' default, so that case k is the same as there).
 NAV2_CASES = 5
+
+#: ``paper_eval``'s base seed (``RunSettings.seed``): the ``random-N`` scenarios are its
+#: scaling worlds.
+PAPER_EVAL_SEED = 2018
 
 #: Every scenario name, in report order.
 SCENARIO_NAMES = tuple(f"potholes-{k}" for k in POTHOLES) + tuple(BUNDLED)
@@ -61,7 +71,7 @@ class Scenario:
         start, goal: (2,) float64, map units.
         ideal, nadir: (3,) reference points for the hypervolume, or None when they are derived
             from the results (the §5 rule).
-        source: the map file read.
+        source: the map file read (``random-N``: the generator call).
     """
 
     name: str
@@ -117,15 +127,28 @@ def load_scenario(name: str, maps_dir: str | os.PathLike | None = None) -> Scena
             raise ValueError(f"bundled map {path} has no start/goal")
         return Scenario(name, spec.world, np.asarray(spec.start, float),
                         np.asarray(spec.goal, float), None, None, str(path))
-    map_name, _, case = name.rpartition("-")
+    exact = name.endswith(_RADIUS_0_SUFFIX)
+    map_name, _, case = name.removesuffix(_RADIUS_0_SUFFIX).rpartition("-")
     if map_name in NAV2_MAPS and case.isdigit() and int(case) < NAV2_CASES:
-        return _nav2_case(map_name, int(case), maps_dir)
+        return _nav2_case(map_name, int(case), maps_dir, exact)
+    if map_name == "random" and case.isdigit():
+        world, start, goal = random_obstacle_world(int(case), scaling_generators(PAPER_EVAL_SEED, int(case))[0])
+        return Scenario(name, world, start, goal, None, None, f"random_obstacle_world({case})")
     raise ValueError(f"unknown scenario {name!r}; choose from {', '.join(SCENARIO_NAMES)}, "
-                     f"or MAP-K with MAP one of {', '.join(NAV2_MAPS)} and K < {NAV2_CASES}")
+                     f"MAP-K[{_RADIUS_0_SUFFIX}] with MAP one of {', '.join(NAV2_MAPS)} and "
+                     f"K < {NAV2_CASES}, or random-N (N random obstacles)")
 
 
-def _nav2_case(map_name: str, case: int, maps_dir) -> Scenario:
-    """Case ``case`` of ``bench_realmaps.py`` on nav2's map ``map_name``, robot radius 0.2 m."""
+def scaling_generators(seed: int, n_obstacles: int) -> tuple[np.random.Generator, ...]:
+    """The generators of ``paper_eval``'s scaling run with ``n_obstacles`` obstacles under
+    base seed ``seed``: (world, moea_planner, NSGA-II)."""
+    ss = np.random.SeedSequence([seed, 9_000, int(n_obstacles)])
+    return tuple(np.random.default_rng(child) for child in ss.spawn(3))
+
+
+def _nav2_case(map_name: str, case: int, maps_dir, exact: bool = False) -> Scenario:
+    """Case ``case`` of ``bench_realmaps.py`` on nav2's map ``map_name``, robot radius 0.2 m
+    (the cases' own) or, ``exact``, 0."""
     from benchmarks.bench_realmaps import CASE_RADIUS, make_cases, read_raw_grid
     from moea_planner.maps import load_map
 
@@ -136,7 +159,11 @@ def _nav2_case(map_name: str, case: int, maps_dir) -> Scenario:
     grid = read_raw_grid(path)
     world = load_map(grid.yaml_path, robot_radius=CASE_RADIUS).world
     c = make_cases(grid, world, NAV2_CASES)[case]
-    return Scenario(f"{map_name}-{case}", world, np.asarray(c.start, float),
+    name = f"{map_name}-{case}"
+    if exact:
+        world = load_map(grid.yaml_path, robot_radius=0.0).world
+        name += _RADIUS_0_SUFFIX
+    return Scenario(name, world, np.asarray(c.start, float),
                     np.asarray(c.goal, float), None, None, str(grid.yaml_path))
 
 

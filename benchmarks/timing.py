@@ -23,7 +23,7 @@ from moea_planner.core import PlannerConfig, plan
 from .baselines.mopso import MopsoConfig, mopso
 from .baselines.nsga2 import nsga2
 from .runner import RunSettings, get_scenario, planner_config
-from .scenarios import random_obstacle_world
+from .scenarios import random_obstacle_world, scaling_generators
 
 Log = Callable[[str], None]
 
@@ -72,8 +72,7 @@ def obstacle_scaling(settings: RunSettings, counts: Sequence[int], *, with_nsga2
     """One moea_planner run per obstacle count on a seeded random world (and NSGA-II alike)."""
     rows = []
     for n in counts:
-        ss = np.random.SeedSequence([settings.seed, 9_000, int(n)])
-        g_world, g_moea, g_nsga = (np.random.default_rng(c) for c in ss.spawn(3))
+        g_world, g_moea, g_nsga = scaling_generators(settings.seed, n)
         world, start, goal = random_obstacle_world(int(n), g_world)
         t = time.perf_counter()
         res = plan(world, start, goal, planner_config(settings), rng=g_moea)

@@ -578,8 +578,35 @@ def test_real_map_scenarios_are_bench_realmaps_cases(tmp_path):
     np.testing.assert_array_equal(sc.start, cases[2].start)
     np.testing.assert_array_equal(sc.goal, cases[2].goal)
     assert sc.world.robot_radius == 0.2 and sc.name == "tb3_world-2"
-    for bad in ("tb3_world-5", "depot-x", "warehouse-0"):
-        with pytest.raises(ValueError, match=f"unknown scenario '{bad}'.*MAP-K with MAP one of"):
+    exact = load_scenario("tb3_world-2-r0", nav2.parent)
+    np.testing.assert_array_equal(exact.start, cases[2].start)
+    assert exact.world.robot_radius == 0 and exact.name == "tb3_world-2-r0"
+    for bad in ("tb3_world-5", "depot-x", "warehouse-0", "depot-r0", "tb3_world-2-r1"):
+        with pytest.raises(ValueError, match=f"unknown scenario '{bad}'.*MAP-K.*with MAP one of"):
             load_scenario(bad)
     with pytest.raises(ValueError, match="nav2 map not found at .*depot.yaml"):
         load_scenario("depot-0", tmp_path)
+
+
+def test_random_scenarios_are_paper_evals_scaling_worlds():
+    from benchmarks.scenarios import PAPER_EVAL_SEED, scaling_generators
+
+    sc = load_scenario("random-12")
+    world, start, goal = random_obstacle_world(12, scaling_generators(PAPER_EVAL_SEED, 12)[0])
+    assert sc.name == "random-12" and len(sc.world.obstacles) == 12
+    assert shapely.equals_exact(sc.world.free, world.free, 0.0)
+    np.testing.assert_array_equal(sc.start, start)
+    np.testing.assert_array_equal(sc.goal, goal)
+    with pytest.raises(ValueError, match="unknown scenario 'random-'.*random-N"):
+        load_scenario("random-")
+
+
+def test_compare_scm_names_what_is_wrong_with_its_arguments(tmp_path, capsys):
+    from benchmarks import compare_scm
+
+    with pytest.raises(SystemExit):
+        compare_scm.main([str(tmp_path)])
+    assert f"{tmp_path} is not a checkout of this repository" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        compare_scm.main([str(compare_scm.REPO), "--evaluations", "10"])
+    assert "--evaluations >= 80" in capsys.readouterr().err
