@@ -72,7 +72,8 @@ def _timers(totals: dict):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", default="potholes-E", help=f"one of {', '.join(SCENARIO_NAMES)}")
+    parser.add_argument("--scenario", default="potholes-E", help=f"one of {', '.join(SCENARIO_NAMES)}, a real-map "
+                        "case (depot-3, depot-3-r0, tb3_world-0, ...) or random-N")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--maps-dir", type=Path, default=None,
                         help="folder holding potholes.txt (default: $MOEA_PLANNER_SHARED_MAPS or "
