@@ -278,6 +278,45 @@ def test_segment_predicates_equal_covers_on_random_chords(core_vertex_limit, ras
     assert np.array_equal(world.segments_free(a, b), expected)
 
 
+@pytest.mark.parametrize("raster_density", [0.0, None])
+def test_segments_from_boundary_vertices_are_decided_as_covers_does(raster_density, monkeypatch):
+    """On dense boundaries (density 0: this map counts as one) segments with an end at a
+    boundary vertex go to relate_pattern (where GEOS has RelateNG), the rest to covers; both
+    routes give covers' answer, in the touching cases too: along an edge, from a corner into
+    the obstacle, from a corner grazing another corner, through the pinch where two
+    obstacles meet."""
+    if raster_density is not None:
+        monkeypatch.setattr(core_raster, "MIN_VERTICES_PER_CELL", raster_density)
+    world = World.from_coordinates([[[4, 4], [6, 4], [6, 6], [4, 6]],
+                                    [[4, 0], [5, 2], [6, 0]], [[5, 2], [3, 3], [2, 2]]],
+                                   bounds=[0, 0, 10, 10])
+    vertices = shapely.get_coordinates(world.boundary)
+    rng = np.random.default_rng(5)
+    i, j = rng.integers(0, len(vertices), (2, 600))
+    special = np.array([[[4, 4], [6, 4]], [[4, 4], [6, 6]], [[4, 4], [8, 8]], [[6, 4], [2, 8]],
+                        [[4, 6], [0, 10]], [[5, 2], [5, 4]], [[2, 2], [8, 2]], [[4, 0], [5, 2]],
+                        [[6, 6], [6, 10]], [[0, 0], [4, 4]]], float)
+    a = np.vstack([vertices[i], special[:, 0], rng.uniform(0, 10, (200, 2))])
+    b = np.vstack([vertices[j], special[:, 1], rng.uniform(0, 10, (200, 2))])
+    expected = shapely.covers(world.free, shapely.linestrings(np.stack([a, b], axis=1)))
+    assert 0.1 < expected.mean() < 0.9
+    routed = world._boundary_vertices().contains(a) | world._boundary_vertices().contains(b)
+    assert routed[:610].all() and not routed[610:].any()
+    for relate_ng in (True, False):
+        monkeypatch.setattr(world_module, "_RELATE_NG", relate_ng)
+        assert np.array_equal(world._covered_dense(a, b), expected)
+        assert np.array_equal(world.segments_free(a, b), expected)
+        assert np.array_equal(world.chords_free(a, b), expected)
+
+
+def test_point_set_membership_is_exact():
+    points = world_module.PointSet(np.array([[0.0, 1.0], [2.5, -3.0], [2.5, -3.0], [1e12, 7.0]]))
+    query = np.array([[-0.0, 1.0], [2.5, -3.0], [2.5, np.nextafter(-3.0, 0)], [1e12, 7.0],
+                      [7.0, 1e12], [np.nan, 1.0], [3.0, 0.0]])
+    np.testing.assert_array_equal(points.contains(query), [True, True, False, True, False, False, False])
+    assert not world_module.PointSet(np.empty((0, 2))).contains(query).any()
+
+
 # Two triangles meeting at their apexes (5, 5): the free space's two halves touch there.
 _BOWTIE_GAP = [[[4, 0], [6, 0], [5, 5]], [[5, 5], [4, 10], [6, 10]]]
 

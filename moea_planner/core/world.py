@@ -72,6 +72,17 @@ _CORE_HAIR = 1e-6
 #: Free spaces with more vertices than this get no obstacle core (see World._obstacle_core).
 _CORE_MAX_VERTICES = 50_000
 
+#: Whether GEOS decides prepared predicates with RelateNG (GEOS >= 3.13). There, ``covers`` of a
+#: segment that starts or ends at a vertex of a dense boundary is slow (40-75 µs on nav2's depot
+#: against 1-3 µs for other segments), and ``relate_pattern`` with :data:`_COVERED_BY_FREE`,
+#: the same predicate by definition, takes a third of that (World._covered_dense).
+_RELATE_NG = shapely.geos_version >= (3, 13, 0)
+
+#: DE-9IM pattern of ``relate(free, segment)`` for "the segment lies in the free space": no
+#: point of its interior or of its end points in the free space's exterior. For a non-empty
+#: segment this is ``covers`` (GEOS's covers patterns add only "some point in common").
+_COVERED_BY_FREE = "******FF*"
+
 #: Largest coordinate magnitude a World accepts, map units (so its extent is below 2e12).
 #: Far beyond any real map (UTM northings stay below 1e7 m, the Earth's circumference is
 #: 4e7 m), yet everything derived from the coordinates stays finite and meaningful: areas and
@@ -263,11 +274,11 @@ class World:
         long = np.flatnonzero(raster.worth_screening(a, b))
         blocked = long[raster.blocked(a[long], b[long])]
         if len(blocked) == 0:
-            return shapely.covers(self.free, _segments(a, b))
+            return self._covered_dense(a, b)
         free = np.ones(len(a), bool)
         free[blocked] = False
         test = np.flatnonzero(free)
-        free[test] = shapely.covers(self.free, _segments(a[test], b[test]))
+        free[test] = self._covered_dense(a[test], b[test])
         return free
 
     def chords_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -285,14 +296,47 @@ class World:
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         raster = self._core_raster()
         maybe = np.flatnonzero(~raster.blocked(a, b)) if raster.certifies else None
-        lines = _segments(a, b) if maybe is None else _segments(a[maybe], b[maybe])
+        ta, tb = (a, b) if maybe is None else (a[maybe], b[maybe])
+        lines = _segments(ta, tb)
         free = ~shapely.intersects(self._obstacle_core(), lines)
-        free[free] = shapely.covers(self.free, lines[free])
+        if raster.certifies:
+            free[free] = self._covered_dense(ta[free], tb[free], lines[free])
+        else:
+            free[free] = shapely.covers(self.free, lines[free])
         if maybe is None:
             return free
         out = np.zeros(len(a), bool)
         out[maybe] = free
         return out
+
+    def _covered_dense(self, a: np.ndarray, b: np.ndarray,
+                       lines: np.ndarray | None = None) -> np.ndarray:
+        """``covers(free, a[i]→b[i])`` for each segment, exactly, on a dense boundary (a map
+        that gets a :meth:`_core_raster`). (N, 2), (N, 2) -> (N,) bool; ``lines``: the
+        segments as LineStrings, if already built.
+
+        Segments with an end point at a boundary vertex (paths through obstacle corners: the
+        shortest seed's, visibility-graph edges) are decided by the equivalent
+        ``relate_pattern`` where GEOS makes that cheaper (:data:`_RELATE_NG`), the rest by
+        ``covers``. Sparse boundaries keep plain ``covers``: there the vertex lookup (~20 µs
+        a call) costs more than it saves (with it, generations 2-31 counted 2.9 % more
+        instructions on tb3_world, 0.5 % more on potholes E).
+        """
+        if lines is None:
+            lines = _segments(a, b)
+        if not _RELATE_NG or len(lines) == 0:
+            return shapely.covers(self.free, lines)
+        at_vertex = self._boundary_vertices().contains(np.concatenate([a, b])).reshape(2, -1).any(axis=0)
+        if not at_vertex.any():
+            return shapely.covers(self.free, lines)
+        free = np.empty(len(lines), bool)
+        free[~at_vertex] = shapely.covers(self.free, lines[~at_vertex])
+        free[at_vertex] = shapely.relate_pattern(self.free, lines[at_vertex], _COVERED_BY_FREE)
+        return free
+
+    def _boundary_vertices(self) -> "PointSet":
+        """The free-space boundary's vertices as a :class:`PointSet` (built on first use)."""
+        return self.cached("boundary vertices", lambda: PointSet(shapely.get_coordinates(self.boundary)))
 
     def _core_raster(self) -> CoreRaster:
         """The raster of the cells inside :meth:`_obstacle_core` (built on first use)."""
@@ -416,6 +460,32 @@ class World:
         if len(points) < 2:
             return bool(self.is_free(points).all())
         return bool(self.segments_free(points[:-1], points[1:]).all())
+
+
+class PointSet:
+    """A fixed set of points answering exact membership queries by binary search.
+
+    Args:
+        points: (M, 2) float64, map units.
+    """
+
+    def __init__(self, points: np.ndarray):
+        # Complex numbers sort lexicographically by (x, y): one sorted key per point.
+        self._keys = np.unique(_complex_keys(points))
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Whether each point is one of the set's, exactly. (N, 2) -> (N,) bool."""
+        keys = _complex_keys(points)
+        if len(self._keys) == 0:
+            return np.zeros(len(keys), bool)
+        index = np.searchsorted(self._keys, keys)
+        np.minimum(index, len(self._keys) - 1, out=index)
+        return self._keys[index] == keys
+
+
+def _complex_keys(points: np.ndarray) -> np.ndarray:
+    """(N, 2) float64 -> (N,) complex128, x + iy (a view where the points are contiguous)."""
+    return np.ascontiguousarray(points, dtype=float).reshape(-1, 2).view(np.complex128).ravel()
 
 
 def _touching_regions(components: Sequence[Polygon]) -> tuple[np.ndarray, np.ndarray]:
