@@ -73,9 +73,10 @@ _CORE_HAIR = 1e-6
 _CORE_MAX_VERTICES = 50_000
 
 #: Whether GEOS decides prepared predicates with RelateNG (GEOS >= 3.13). There, ``covers`` of a
-#: segment that starts or ends at a vertex of a dense boundary is slow (40-75 µs on nav2's depot
-#: against 1-3 µs for other segments), and ``relate_pattern`` with :data:`_COVERED_BY_FREE`,
-#: the same predicate by definition, takes a third of that (World._covered_dense).
+#: segment that starts or ends at a vertex of a dense boundary is slow (40-100 µs on nav2's
+#: depot against 1-3 µs for other segments), and ``relate_pattern`` with
+#: :data:`_COVERED_BY_FREE`, the same predicate by definition, takes a third to a half of that
+#: (World._covered_dense).
 _RELATE_NG = shapely.geos_version >= (3, 13, 0)
 
 #: DE-9IM pattern of ``relate(free, segment)`` for "the segment lies in the free space": no
@@ -264,7 +265,7 @@ class World:
 
         On maps with a dense boundary (occupancy grids), where ``covers`` of a segment
         crossing an obstacle is dear, long segments are first screened by the raster of
-        :meth:`chords_free`.
+        :meth:`chords_free`, and the rest are decided by :meth:`_covered_dense`.
         """
         raster = self._core_raster()
         if not raster.certifies:
