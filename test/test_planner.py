@@ -11,7 +11,7 @@ from moea_planner.core import (AnyOf, Cancellation, ConfigError, MaxGenerations,
                                NoValidPathError, Planner, PlannerConfig, StartOccupiedError, World,
                                evaluate_path, nondominated_mask, plan, shortest_path)
 from moea_planner.core.result import STOP_CANCELLED, STOP_GENERATIONS, STOP_TIME_BUDGET
-from moea_planner.core.termination import default_termination
+from moea_planner.core.termination import Checkpoint, Interrupted, default_termination, polled_blocks
 
 from core_worlds import REPO, independent_path_free, square_world, u_world
 
@@ -408,3 +408,20 @@ def test_a_generation_the_budget_cannot_hold_is_not_started(monkeypatch):
     now[0] = 0.0                                          # without a budget nothing changes
     free = Planner(world, (1, 1), (9, 9), SMALL, rng=0, clock=lambda: now[0]).run()
     assert free.generations == SMALL.generations
+
+
+def test_polled_blocks_cover_the_range_and_poll_before_each():
+    polls = []
+
+    class Counting(Cancellation):
+        def reason(self, generation):
+            polls.append(generation)
+            return "cancelled" if len(polls) > 3 else None
+
+    assert [(s.start, s.stop) for s in polled_blocks(10, 4)] == [(0, 4), (4, 8), (8, 12)]
+    assert list(polled_blocks(0, 4)) == []
+    done = []
+    with pytest.raises(Interrupted):
+        for part in polled_blocks(100, 10, Checkpoint(Counting(lambda: False))):
+            done.append(part.start)
+    assert done == [0, 10, 20] and len(polls) == 4        # the fourth poll stops it

@@ -28,7 +28,7 @@ from .corridor import CorridorMeasure
 from .erosion import ErosionTimes
 from .errors import InvalidMapError, NoValidPathError
 from .routes import RouteSignature
-from .termination import Checkpoint, no_checkpoint
+from .termination import Checkpoint, no_checkpoint, polled_blocks
 from .visibility import VisibilityGraph
 from .world import World
 
@@ -305,10 +305,8 @@ def _grid_safest_path(world: World, start, goal, cells: int,
     centres = np.column_stack([gx.ravel(), gy.ravel()])
     def clearances():          # in blocks, so that a budget or cancel is heard in between
         out = np.empty(len(centres))
-        for first in range(0, len(centres), _CLEARANCE_BLOCK):
-            checkpoint()
-            out[first:first + _CLEARANCE_BLOCK] = world.point_clearance(
-                centres[first:first + _CLEARANCE_BLOCK])
+        for part in polled_blocks(len(centres), _CLEARANCE_BLOCK, checkpoint):
+            out[part] = world.point_clearance(centres[part])
         return out
 
     clearance = world.cached(("clearance_grid", cells), clearances)

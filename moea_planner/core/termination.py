@@ -172,3 +172,12 @@ def default_termination(generations: int, max_planning_time: float = 0.0,
 
 #: The checkpoint of work run without a termination: never interrupts.
 no_checkpoint = Checkpoint(AnyOf([]))
+
+
+def polled_blocks(count: int, size: int, checkpoint: Checkpoint = no_checkpoint):
+    """Slices of ``range(count)`` of ``size`` items, the checkpoint polled before each: a long
+    vectorised query split so that a budget or a cancel is heard between its blocks (and the
+    blocks already done are kept when it raises)."""
+    for first in range(0, count, size):
+        checkpoint()
+        yield slice(first, first + size)

@@ -30,7 +30,7 @@ import numpy as np
 from shapely.geometry.polygon import orient
 
 from .errors import NoValidPathError, format_point
-from .termination import Checkpoint, no_checkpoint
+from .termination import Checkpoint, no_checkpoint, polled_blocks
 from .world import World
 
 
@@ -242,9 +242,8 @@ class VisibilityGraph:
     def check(self, edges: np.ndarray, checkpoint: Checkpoint = no_checkpoint) -> None:
         """Decide the given candidate edges that are not decided yet (in place)."""
         edges = edges[self.status[edges] == _UNKNOWN]
-        for first in range(0, len(edges), 4096):
-            checkpoint()
-            block = edges[first:first + 4096]
+        for part in polled_blocks(len(edges), 4096, checkpoint):
+            block = edges[part]
             free = self.world.chords_free(self.vertices[self.edge_i[block]],
                                           self.vertices[self.edge_j[block]])
             self.status[block] = np.where(free, _FREE, _BLOCKED)

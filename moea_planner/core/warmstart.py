@@ -27,7 +27,7 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from .objectives import path_length
-from .termination import Checkpoint, no_checkpoint
+from .termination import Checkpoint, no_checkpoint, polled_blocks
 from .world import World
 
 #: Growths tried for a detour, as fractions of the path's previous clearance: its own
@@ -82,10 +82,8 @@ def repair_paths(world: World, start: np.ndarray, goal: np.ndarray, paths, clear
     a = np.concatenate([path[:-1] for _, path in anchored])
     b = np.concatenate([path[1:] for _, path in anchored])
     free = np.empty(len(a), bool)
-    for lo in range(0, len(a), _SEGMENTS_PER_QUERY):
-        checkpoint()
-        free[lo:lo + _SEGMENTS_PER_QUERY] = world.segments_free(a[lo:lo + _SEGMENTS_PER_QUERY],
-                                                                b[lo:lo + _SEGMENTS_PER_QUERY])
+    for part in polled_blocks(len(a), _SEGMENTS_PER_QUERY, checkpoint):
+        free[part] = world.segments_free(a[part], b[part])
     ends = np.cumsum([len(path) - 1 for _, path in anchored])
     masks = np.split(free, ends[:-1])
     colliding = [i for i, mask in enumerate(masks) if not mask.all()]
