@@ -32,7 +32,8 @@ class CountingCancel:
 def test_preparation_times_each_part_and_leaves_plans_unchanged():
     prepared = many_boxes()
     done = prepare_world(prepared, CONFIG)
-    assert list(done.seconds) == ["seeding", "boundary tiles", "safety grid", "erosion timing"]
+    assert list(done.seconds) == ["seeding", "boundary tiles", "free-space tiles", "safety grid",
+                                  "erosion timing"]
     assert done.total_s == pytest.approx(sum(done.seconds.values()))
     on_prepared = plan(prepared, START, GOAL, CONFIG, rng=3)
     on_fresh = plan(many_boxes(), START, GOAL, CONFIG, rng=3)

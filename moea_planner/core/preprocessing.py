@@ -2,7 +2,8 @@
 
 A :class:`~.world.World` keeps what planning learns about its map in its cache (the
 visibility graph of the shortest-path seed, the boundary copies of the nearest-point
-queries, the safety operator's grid, the time an erosion of its free space takes), so only the first plan on a map pays for it.
+queries, the free space's copies for segment tests, the safety operator's grid, the time an
+erosion of its free space takes), so only the first plan on a map pays for it.
 :func:`prepare_world` computes all of it when the map arrives instead (the node calls it in its
 worker when a new map or obstacle set comes in), so that the first request is as fast as the
 later ones. It is interruptible (``checkpoint``) and returns how long each part took.
@@ -54,6 +55,7 @@ def prepare_world(world: World, config: PlannerConfig | None = None, *,
 
     timed("seeding", lambda: warm_seeding(world, checkpoint))
     timed("boundary tiles", lambda: world.tiled_boundary(checkpoint))
+    timed("free-space tiles", world.free_tiles)
     timed("safety grid", lambda: SafetyGrid.of(world, config.safety_grid))
     if config.seed_safest_path and config.safest_seed == "widest":
         erosions = ErosionTimes.of(world)

@@ -42,6 +42,7 @@ from .errors import (
     StartOutsideError,
     format_point,
 )
+from .free_tiles import LEVELS, FreeSpaceTiles
 from .termination import Checkpoint, no_checkpoint
 
 #: Nearest-point queries of at most this many segments made before the boundary's tiles
@@ -318,10 +319,13 @@ class World:
 
         Segments with an end point at a boundary vertex (paths through obstacle corners: the
         shortest seed's, visibility-graph edges) are decided by the equivalent
-        ``relate_pattern`` where GEOS makes that cheaper (:data:`_RELATE_NG`), the rest by
-        ``covers``. Sparse boundaries keep plain ``covers``: there the vertex lookup (~20 µs
-        a call) costs more than it saves (with it, generations 2-31 counted 2.9 % more
-        instructions on tb3_world, 0.5 % more on potholes E).
+        ``relate_pattern`` where GEOS makes that cheaper (:data:`_RELATE_NG`), against the
+        :meth:`free_tiles` copy that holds only the rings near the segment where there is one
+        (relate's cost grows with the rings: on 1 000 random obstacles ~100 µs against the
+        whole free space, ~20 µs against a copy), the rest by ``covers``. Sparse boundaries
+        keep plain ``covers``: there the vertex lookup (~20 µs a call) costs more than it
+        saves (with it, generations 2-31 counted 2.9 % more instructions on tb3_world, 0.5 %
+        more on potholes E).
         """
         if lines is None:
             lines = _segments(a, b)
@@ -332,8 +336,23 @@ class World:
             return shapely.covers(self.free, lines)
         free = np.empty(len(lines), bool)
         free[~at_vertex] = shapely.covers(self.free, lines[~at_vertex])
-        free[at_vertex] = shapely.relate_pattern(self.free, lines[at_vertex], _COVERED_BY_FREE)
+        vertex = np.flatnonzero(at_vertex)
+        local = self.free_tiles().for_segments(a[vertex], b[vertex])
+        tiled = local != None          # noqa: E711 (elementwise)
+        free[vertex[tiled]] = shapely.relate_pattern(local[tiled], lines[vertex[tiled]],
+                                                     _COVERED_BY_FREE)
+        free[vertex[~tiled]] = shapely.relate_pattern(self.free, lines[vertex[~tiled]],
+                                                      _COVERED_BY_FREE)
         return free
+
+    def free_tiles(self) -> FreeSpaceTiles:
+        """The free space's per-tile copies (:class:`~.free_tiles.FreeSpaceTiles`, built on
+        first use) that decide the segments from boundary vertices in :meth:`_covered_dense`;
+        without levels where that does not use them (a sparse boundary, or GEOS without
+        RelateNG)."""
+        used = _RELATE_NG and self._core_raster().certifies
+        return self.cached("free tiles", lambda: FreeSpaceTiles(
+            self.components, self.free.bounds, levels=LEVELS if used else ()))
 
     def _boundary_vertices(self) -> "PointSet":
         """The free-space boundary's vertices as a :class:`PointSet` (built on first use)."""
