@@ -7,7 +7,7 @@ import shapely
 from shapely.geometry import Polygon, box
 
 from moea_planner.core import World
-from moea_planner.core import core_raster
+from moea_planner.core import core_raster, free_tiles
 from moea_planner.core import world as world_module
 from moea_planner.core.free_tiles import FreeSpaceTiles
 
@@ -99,6 +99,15 @@ def test_a_long_outer_wall_keeps_no_copies():
     tiles = FreeSpaceTiles(world.components, world.free.bounds)
     assert tiles.levels == []
     assert (tiles.for_segments(np.array([[1.0, 5]]), np.array([[2.0, 5]])) == None).all()   # noqa: E711
+
+
+def test_a_level_too_large_for_memory_is_left_out(monkeypatch):
+    world = _many_obstacle_world()
+    sizes = [int(shapely.get_num_coordinates(grid.copies).sum())
+             for grid in FreeSpaceTiles(world.components, world.free.bounds).levels]
+    monkeypatch.setattr(free_tiles, "MAX_LEVEL_COORDINATES", sizes[0] - 1)
+    kept = FreeSpaceTiles(world.components, world.free.bounds).levels
+    assert [grid.tiles for grid in kept] == [8, 4] and sizes[1] < sizes[0]
 
 
 def test_dense_worlds_route_vertex_segments_through_the_tiles(monkeypatch):

@@ -39,6 +39,10 @@ LEVELS = (16, 8, 4)
 #: its segments get the whole free space.
 MAX_KEPT_FRACTION = 0.25
 
+#: A level whose copies would hold more coordinates than this in all (16 bytes each, 16 MB)
+#: is left out: 1 000 random obstacles need 33 000 at the finest level.
+MAX_LEVEL_COORDINATES = 1_000_000
+
 
 class FreeSpaceTiles:
     """The free space ``components`` (its Polygons) per tile of ``bounds`` ``(xmin, ymin,
@@ -82,7 +86,8 @@ class FreeSpaceTiles:
 class TileGrid:
     """One level of :class:`FreeSpaceTiles`: T × T tiles of ``bounds``, each with its copy of
     the kept rings (the polygons of ``rings`` (R,) whose exterior and holes meet the tile;
-    ``exterior`` (R,) marks the exterior rings), kept if it has at most ``limit`` coordinates.
+    ``exterior`` (R,) marks the exterior rings), kept if it has at most ``limit`` coordinates
+    (and none if they would exceed :data:`MAX_LEVEL_COORDINATES` in all).
 
     Attributes:
         tiles: T, tiles per side.
@@ -108,8 +113,11 @@ class TileGrid:
         # exterior's, so a kept hole's polygon is kept as well.
         kept = ((env[None, :, 0] <= hi[:, None, 0]) & (env[None, :, 2] >= lo[:, None, 0])
                 & (env[None, :, 1] <= hi[:, None, 1]) & (env[None, :, 3] >= lo[:, None, 1]))
-        counts = shapely.get_num_coordinates(rings)
-        for tile in np.flatnonzero(kept.any(axis=1) & (kept @ counts <= limit)):
+        sizes = kept @ shapely.get_num_coordinates(rings)                  # (T²,)
+        keep = np.flatnonzero(kept.any(axis=1) & (sizes <= limit))
+        if sizes[keep].sum() > MAX_LEVEL_COORDINATES:
+            return
+        for tile in keep:
             self.copies[tile] = _polygons(rings, exterior, kept[tile])
         shapely.prepare(self.copies[self.copies != None])    # noqa: E711
 
