@@ -126,3 +126,14 @@ def test_dense_worlds_route_vertex_segments_through_the_tiles(monkeypatch):
         assert np.array_equal(world.segments_free(a, b), expected)
         assert np.array_equal(world.chords_free(a, b), expected)
     assert asked and sum(asked) > 3000
+
+
+def test_a_segment_with_a_non_finite_end_gets_no_copy():
+    """NaN or infinite ends (a caller's bad point) are served by no tile, without a warning
+    from the index arithmetic."""
+    world = _many_obstacle_world()
+    tiles = FreeSpaceTiles(world.components, world.free.bounds)
+    vertex = shapely.get_coordinates(world.boundary)[5]
+    a = np.array([vertex, vertex, vertex, [np.nan, 3.0], [np.inf, 1.0]])
+    b = np.array([[np.nan, 1.0], [np.inf, 2.0], [-np.inf, -np.inf], vertex, [-np.inf, 1.0]])
+    assert (tiles.for_segments(a, b) == None).all()     # noqa: E711

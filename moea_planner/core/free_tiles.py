@@ -124,8 +124,12 @@ class TileGrid:
     def for_segments(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The copy of the tile of each segment's midpoint if the segment lies inside that tile,
         else None: (N, 2), (N, 2) -> (N,) object array."""
-        # Clipped: a midpoint on the bounds' upper edge belongs to the last cell.
-        cell = np.clip(np.floor(((a + b) * 0.5 - self.origin) / self.size), 0, self.tiles - 1)
+        # Clipped: a midpoint on the bounds' upper edge belongs to the last cell. A NaN
+        # midpoint (inf + -inf) gets cell 0, and its segment fails the inside test (as
+        # infinite ends do).
+        with np.errstate(invalid="ignore"):
+            cell = np.clip(np.floor(((a + b) * 0.5 - self.origin) / self.size), 0, self.tiles - 1)
+        cell[np.isnan(cell)] = 0
         lo = self.origin + (cell - 0.5) * self.size
         hi = lo + 2 * self.size
         inside = ((np.minimum(a, b) >= lo) & (np.maximum(a, b) <= hi)).all(axis=1)
