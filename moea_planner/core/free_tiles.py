@@ -143,9 +143,8 @@ def _polygons(rings: np.ndarray, exterior: np.ndarray, keep: np.ndarray) -> Base
     polygon's exterior (get_rings lists each polygon's exterior, then its holes)."""
     first = np.flatnonzero(exterior)
     end = np.r_[first[1:], len(rings)]
-    polygons = []
-    for shell, stop in zip(first.tolist(), end.tolist()):
-        if keep[shell]:
-            holes = shell + 1 + np.flatnonzero(keep[shell + 1:stop])
-            polygons.append(shapely.Polygon(rings[shell], holes=list(rings[holes])))
+    kept = keep[first]                      # only the kept polygons are visited
+    polygons = [shapely.Polygon(rings[shell],
+                                holes=list(rings[shell + 1:stop][keep[shell + 1:stop]]))
+                for shell, stop in zip(first[kept].tolist(), end[kept].tolist())]
     return polygons[0] if len(polygons) == 1 else shapely.MultiPolygon(polygons)

@@ -336,13 +336,10 @@ class World:
             return shapely.covers(self.free, lines)
         free = np.empty(len(lines), bool)
         free[~at_vertex] = shapely.covers(self.free, lines[~at_vertex])
-        vertex = np.flatnonzero(at_vertex)
-        local = self.free_tiles().for_segments(a[vertex], b[vertex])
-        tiled = local != None          # noqa: E711 (elementwise)
-        free[vertex[tiled]] = shapely.relate_pattern(local[tiled], lines[vertex[tiled]],
-                                                     _COVERED_BY_FREE)
-        free[vertex[~tiled]] = shapely.relate_pattern(self.free, lines[vertex[~tiled]],
-                                                      _COVERED_BY_FREE)
+        # Each against its tile's copy, or the whole free space where no tile has one.
+        against = self.free_tiles().for_segments(a[at_vertex], b[at_vertex])
+        against[against == None] = self.free          # noqa: E711 (elementwise)
+        free[at_vertex] = shapely.relate_pattern(against, lines[at_vertex], _COVERED_BY_FREE)
         return free
 
     def free_tiles(self) -> FreeSpaceTiles:
