@@ -15,7 +15,7 @@ timings taken minutes apart say little about a code change. Two ways around it:
 
     .venv/bin/python benchmarks/compare_core.py BASE_DIR [NEW_DIR] [--mode wall|instructions]
         [--scenarios potholes-E,potholes-B,potholes-C] [--rounds 3] [--seeds 3]
-        [--stage generations|seeding] [--base-python PY]
+        [--stage generations|seeding] [--safety path|corridor] [--base-python PY]
 
 Scenarios: those of ``benchmarks/scenarios.py``, the real-map cases of ``bench_realmaps.py``
 included (``depot-3``: its case 3 on nav2's depot, robot radius 0.2 m), and ``random-N``,
@@ -46,15 +46,16 @@ _TIMED = r'''
 import json, sys, time
 sys.path.insert(0, {root!r})
 from benchmarks.scenarios import load_scenario
-from moea_planner.core import plan
+from moea_planner.core import PlannerConfig, plan
+config = PlannerConfig(safety={safety!r})
 out = {{}}
 for name in {names!r}:
     sc = load_scenario(name, {maps!r})
-    plan(sc.world, sc.start, sc.goal, rng=0)           # warm: caches on the World
+    plan(sc.world, sc.start, sc.goal, config, rng=0)   # warm: caches on the World
     out[name] = []
     for seed in range(1, {seeds} + 1):
         t0 = time.perf_counter()
-        plan(sc.world, sc.start, sc.goal, rng=seed)
+        plan(sc.world, sc.start, sc.goal, config, rng=seed)
         out[name].append(time.perf_counter() - t0)
 print(json.dumps(out))
 '''
@@ -66,16 +67,18 @@ from benchmarks.scenarios import load_scenario
 from moea_planner.core import PlannerConfig, plan
 sc = load_scenario({name!r}, {maps!r})
 if {generations}:
-    plan(sc.world, sc.start, sc.goal, PlannerConfig(generations={generations}), rng=1)
+    plan(sc.world, sc.start, sc.goal, PlannerConfig(generations={generations}, safety={safety!r}),
+         rng=1)
 '''
 
 
 def wall(base: Path, new: Path, names: list[str], rounds: int, seeds: int, maps: str,
-         base_python: str) -> None:
+         base_python: str, safety: str = "path") -> None:
     times = {label: {n: [] for n in names} for label in ("base", "new")}
     for _ in range(rounds):
         for label, root, python in (("base", base, base_python), ("new", new, sys.executable)):
-            code = _TIMED.format(root=str(root), names=names, maps=maps, seeds=seeds)
+            code = _TIMED.format(root=str(root), names=names, maps=maps, seeds=seeds,
+                                 safety=safety)
             out = subprocess.run([python, "-c", code], capture_output=True, text=True,
                                  cwd=root, check=True)
             for name, ts in json.loads(out.stdout.splitlines()[-1]).items():
@@ -98,11 +101,14 @@ STAGES = {"generations": (31, 1), "seeding": (1, 0)}
 STAGE_LABELS = {"generations": "generations 2-31", "seeding": "seeding + generation 1"}
 
 
-def instructions(root: Path, name: str, maps: str, python: str, stage: str = "generations") -> float:
-    """Millions of instructions of ``stage`` (:data:`STAGES`) for seed 1 on scenario ``name``."""
+def instructions(root: Path, name: str, maps: str, python: str, stage: str = "generations",
+                 safety: str = "path") -> float:
+    """Millions of instructions of ``stage`` (:data:`STAGES`) for seed 1 on scenario ``name``
+    with the ``safety`` measure."""
     counts = []
     for generations in STAGES[stage]:
-        code = _COUNTED.format(root=str(root), name=name, maps=maps, generations=generations)
+        code = _COUNTED.format(root=str(root), name=name, maps=maps, generations=generations,
+                               safety=safety)
         out = subprocess.run(["valgrind", "--tool=callgrind", "--trace-children=yes",
                               "--callgrind-out-file=/dev/null", python, "-c", code],
                              capture_output=True, text=True, cwd=root)
@@ -123,6 +129,9 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--stage", choices=tuple(STAGES), default="generations",
                    help="what --mode instructions counts (default: generations 2-31)")
+    p.add_argument("--safety", choices=("path", "corridor"), default="path",
+                   help="the safety measure of every run (default: path, the paper's; the "
+                        "node's and CLI's default is corridor)")
     p.add_argument("--maps-dir", default=str(MAPS))
     p.add_argument("--base-python", default=sys.executable,
                    help="interpreter for the base runs (default: this one)")
@@ -133,17 +142,17 @@ def main(argv=None) -> int:
             p.error(f"{root} is not a checkout of this repository (no moea_planner/core)")
     if args.mode == "wall":
         wall(args.base.resolve(), args.new.resolve(), names, args.rounds, args.seeds, args.maps_dir,
-             args.base_python)
+             args.base_python, args.safety)
         return 0
     if shutil.which("valgrind") is None:
         p.error("--mode instructions needs valgrind (Debian package 'valgrind')")
     print(f"{'scenario':<16}{'base M':>9}{'new M':>9}{'ratio':>8}  "
-          f"(instructions, {STAGE_LABELS[args.stage]}, seed 1)")
+          f"(instructions, {STAGE_LABELS[args.stage]}, seed 1, {args.safety} safety)")
     with ThreadPoolExecutor(2) as pool:       # counts do not depend on the load: run both at once
         for n in names:
             try:
                 b, w = pool.map(lambda job: instructions(job[0].resolve(), n, args.maps_dir, job[1],
-                                                         args.stage),
+                                                         args.stage, args.safety),
                                 ((args.base, args.base_python), (args.new, sys.executable)))
             except RunFailed as exc:
                 print(f"compare_core: {exc}", file=sys.stderr)

@@ -54,6 +54,45 @@ def test_segment_kinds_and_zone_radius():
     assert CorridorMeasure((0, 0), (2, 0), 1.0).zone == 0.5          # a quarter of the distance
 
 
+def test_segment_kinds_agree_with_the_pieces_outside_the_zones():
+    # kinds() decides from the zone intervals alone; clearance() cuts the pieces: the same
+    # segments must come out partial and inside, tangents and zero-length segments included.
+    measure = CorridorMeasure((0, 0), (10, 0), 1.0)
+    rng = np.random.default_rng(3)
+    a = np.vstack([rng.uniform(-2, 12, (400, 2)), [[-1, 1], [9, -1], [0.5, 0], [4, 4]]])
+    b = np.vstack([rng.uniform(-2, 12, (400, 2)), [[1, 1], [11, -1], [0.5, 0], [6, 4]]])
+    _, _, _, partial, inside = measure._pieces(a, b)
+    expected = np.full(len(a), WHOLE)
+    expected[partial], expected[inside] = PARTIAL, INSIDE
+    kinds = measure.kinds(a, b)
+    assert kinds.tolist() == expected.tolist()
+    assert {WHOLE, PARTIAL, INSIDE} <= set(kinds.tolist())
+    assert kinds[-4:].tolist() == [WHOLE, WHOLE, INSIDE, WHOLE]       # tangent at (0, 1), (10, -1)
+
+
+def test_plain_segments_are_measured_whole_in_the_same_query():
+    world = square_world()
+    start, goal = np.array([1.0, 5.0]), np.array([9.0, 5.0])
+    measure = CorridorMeasure(start, goal, 1.5)
+    a = np.array([[1.0, 5.0], [1.5, 5.5], [3.0, 2.0], [8.0, 5.0], [1.5, 3.8]])
+    b = np.array([[2.8, 5.0], [2.0, 5.0], [7.0, 2.0], [9.0, 5.0], [8.5, 3.8]])
+    plain = np.array([True, False, False, True, False])
+    clear, critical = measure.clearance(world, a, b, plain=plain)
+    own_clear, own_critical = measure.clearance(world, a[~plain], b[~plain])
+    whole_critical, whole_clear = world.critical_points(a[plain], b[plain])
+    np.testing.assert_array_equal(clear[~plain], own_clear)
+    np.testing.assert_array_equal(critical[~plain], own_critical)
+    np.testing.assert_array_equal(clear[plain], whole_clear)
+    np.testing.assert_array_equal(critical[plain], whole_critical)
+    # Without plain the first (partial: 1 from the border at its start, 1.2 from the square
+    # outside the zone) and the fourth (inside) segment count only outside the zones.
+    corridor, _ = measure.clearance(world, a, b)
+    assert clear[0] == pytest.approx(1.0) and corridor[0] == pytest.approx(1.2)
+    assert corridor[3] == np.inf and clear[3] == pytest.approx(1.0)
+    empty = measure.clearance(world, a[:0], b[:0], plain=plain[:0])
+    assert empty[0].shape == (0,) and empty[1].shape == (0, 2)
+
+
 def test_plans_with_corridor_safety_report_it_exactly_and_beat_the_endpoints():
     world = _nook_world()
     start, goal = np.array([1.5, 4.5]), np.array([18.5, 4.5])

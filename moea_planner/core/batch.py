@@ -674,19 +674,21 @@ def measure_segments(world: World, batch: PathBatch, b: np.ndarray, j: np.ndarra
     point comes with the exact clearance for little more: the safety operator will not have
     to ask for it again."""
     a_pts, b_pts = gather(batch.points, b, j), gather(batch.points, b, j + 1)
-    partial = np.zeros(len(b), bool)
+    full = None
     if measure is not None:
         kind = batch.segments[b, j, 4]
-        partial = (kind != WHOLE) & (kind < np.inf)
-    if partial.any():
-        clear, _ = measure.clearance(world, a_pts[partial], b_pts[partial])
-        batch.segments[b[partial], j[partial], 4] = clear
-        batch.segments[b[partial], j[partial], 5] = clear
-    full = ~partial
-    if full.any():
-        bf, jf = b[full], j[full]
-        crit, clear = world.critical_points(a_pts[full], b_pts[full])
-        exact = gather(batch.segments, bf, jf)
+        full = ~((kind != WHOLE) & (kind < np.inf))
+    if full is not None and not full.all():
+        # The partial segments' corridor values and the others' plain ones in one query.
+        clear, crit = measure.clearance(world, a_pts, b_pts, plain=full)
+        partial = ~full
+        batch.segments[b[partial], j[partial], 4] = clear[partial]
+        batch.segments[b[partial], j[partial], 5] = clear[partial]
+        b, j, crit, clear = b[full], j[full], crit[full], clear[full]
+    elif len(b):
+        crit, clear = world.critical_points(a_pts, b_pts)
+    if len(b):
+        exact = gather(batch.segments, b, j)
         exact[:, 0] = exact[:, 1] = clear
         exact[:, 2:4] = crit
-        scatter(batch.segments, bf, jf, exact)
+        scatter(batch.segments, b, j, exact)

@@ -53,12 +53,32 @@ class CorridorMeasure:
         lo, hi = np.maximum(lo, 0.0), np.minimum(hi, 1.0)
         return np.where(empty, 1.0, lo), np.where(empty, 0.0, hi)
 
+    def _zone_cuts(self, a: np.ndarray, d: np.ndarray):
+        """Where each segment a + t·d (t in [0, 1]) is inside the zones: (touched (N,) bool:
+        it has points inside one; first_lo, first_hi, second_lo, second_hi (N,) each: its two
+        inside intervals in parameter order, an empty one as [1, 1], which sorts last and
+        cuts nothing)."""
+        s_lo, s_hi = self._inside_interval(a, d, self.start)
+        g_lo, g_hi = self._inside_interval(a, d, self.goal)
+        s_empty, g_empty = s_hi <= s_lo, g_hi <= g_lo
+        touched = ~s_empty | ~g_empty
+        s_lo, s_hi = np.where(s_empty, 1.0, s_lo), np.where(s_empty, 1.0, s_hi)
+        g_lo, g_hi = np.where(g_empty, 1.0, g_lo), np.where(g_empty, 1.0, g_hi)
+        # The zones are disjoint, so are the two intervals.
+        s_first = s_lo <= g_lo
+        return (touched, np.where(s_first, s_lo, g_lo), np.where(s_first, s_hi, g_hi),
+                np.where(s_first, g_lo, s_lo), np.where(s_first, g_hi, s_hi))
+
     def kinds(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """WHOLE, PARTIAL or INSIDE for each segment a[i] → b[i] ((N, 2) each): (N,) int8."""
-        pieces = self._pieces(np.asarray(a, float), np.asarray(b, float))
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        touched, first_lo, first_hi, second_lo, second_hi = self._zone_cuts(a, b - a)
+        # A touched segment is partial when one of the three gaps around its inside
+        # intervals, (0, first_lo), (first_hi, second_lo), (second_hi, 1), is not empty.
+        gap = (first_lo > 0) | (second_lo > first_hi) | (second_hi < 1)
         kinds = np.full(len(a), WHOLE, np.int8)
-        kinds[pieces[3]] = PARTIAL
-        kinds[pieces[4]] = INSIDE
+        kinds[touched & gap] = PARTIAL
+        kinds[touched & ~gap] = INSIDE
         return kinds
 
     def _pieces(self, a: np.ndarray, b: np.ndarray):
@@ -66,17 +86,7 @@ class CorridorMeasure:
         of the segment, piece starts (P, 2), piece ends (P, 2), partial (N,) bool, inside
         (N,) bool)."""
         d = b - a
-        s_lo, s_hi = self._inside_interval(a, d, self.start)
-        g_lo, g_hi = self._inside_interval(a, d, self.goal)
-        # An empty interval becomes [1, 1], which sorts last and cuts nothing.
-        s_empty, g_empty = s_hi <= s_lo, g_hi <= g_lo
-        touched = ~s_empty | ~g_empty
-        s_lo, s_hi = np.where(s_empty, 1.0, s_lo), np.where(s_empty, 1.0, s_hi)
-        g_lo, g_hi = np.where(g_empty, 1.0, g_lo), np.where(g_empty, 1.0, g_hi)
-        # The two inside intervals in parameter order (the zones are disjoint, so are they).
-        s_first = s_lo <= g_lo
-        first_lo, first_hi = np.where(s_first, s_lo, g_lo), np.where(s_first, s_hi, g_hi)
-        second_lo, second_hi = np.where(s_first, g_lo, s_lo), np.where(s_first, g_hi, s_hi)
+        touched, first_lo, first_hi, second_lo, second_hi = self._zone_cuts(a, d)
         cuts = np.column_stack([np.zeros(len(a)), first_lo, first_hi, second_lo, second_hi,
                                 np.ones(len(a))])                            # (N, 6)
         t0, t1 = cuts[:, 0::2], cuts[:, 1::2]                                # (N, 3) gaps
@@ -88,20 +98,36 @@ class CorridorMeasure:
         partial = touched & ~inside
         return owner, starts, ends, np.flatnonzero(partial), np.flatnonzero(inside)
 
-    def clearance(self, world, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def clearance(self, world, a: np.ndarray, b: np.ndarray, plain: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
         """Corridor clearance of each segment a[i] → b[i] and the point of it that sets it
         (its critical point), exact: ((N,) float64, +inf for inside segments; (N, 2), NaN
-        for inside segments). Whole segments take the world's own query."""
+        for inside segments). Whole segments take the world's own query.
+
+        ``plain`` (N,) bool, optional: segments to measure whole whatever their kind (their
+        clearance and critical point over all of the segment), so that a caller who needs
+        those of some segments and the corridor values of others makes one query for both
+        (:func:`~.batch.measure_segments`)."""
         a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
-        owner, starts, ends, partial, inside = self._pieces(a, b)
+        cut = None if plain is None else np.flatnonzero(~plain)
+        owner, starts, ends, partial, inside = (self._pieces(a, b) if cut is None
+                                                else self._pieces(a[cut], b[cut]))
+        if cut is not None:
+            owner, partial, inside = cut[owner], cut[partial], cut[inside]
         clear = np.full(len(a), np.inf)
         critical = np.full((len(a), 2), np.nan)
         whole = np.ones(len(a), bool)
         whole[partial] = whole[inside] = False
-        if whole.any():
-            critical[whole], clear[whole] = world.critical_points(a[whole], b[whole])
+        n = int(np.count_nonzero(whole))
+        if n + len(owner) == 0:
+            return clear, critical
+        # One query for the whole segments and the pieces: a GEOS call costs more than a few
+        # segments in it.
+        points, values = world.critical_points(np.concatenate([a[whole], starts]),
+                                               np.concatenate([b[whole], ends]))
+        critical[whole], clear[whole] = points[:n], values[:n]
         if len(owner):
-            points, values = world.critical_points(starts, ends)
+            points, values = points[n:], values[n:]
             order = np.lexsort((values, owner))                     # per owner, least first
             first = np.r_[True, owner[order][1:] != owner[order][:-1]]
             best = order[first]
