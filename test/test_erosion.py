@@ -22,6 +22,41 @@ def test_erosion_equals_eroding_the_free_space_at_once():
         assert ours.symmetric_difference(direct).area < 1e-9 * world.free.area
 
 
+def _staircase(steps: int, x0: float = 1.0, y0: float = 1.0, cell: float = 0.25) -> shapely.Polygon:
+    """A rectilinear staircase of ``steps`` columns of cells, with coordinates from integer
+    cell indices as an occupancy grid's outline at robot radius 0 has them."""
+    columns = shapely.union_all([shapely.box(k, 0, k + 1, k + 1) for k in range(steps)])
+    return shapely.transform(columns, lambda xy: np.array([x0, y0]) + xy * cell)
+
+
+def test_long_rectilinear_obstacles_are_dilated_in_pieces_that_make_them_up():
+    stairs = _staircase(30, cell=0.2)                                # 63 vertices, rectilinear
+    round_one = shapely.Point(8.5, 2).buffer(1.0, quad_segs=16)      # 65 vertices, not rectilinear
+    small = shapely.box(1, 8, 2, 9)
+    assert stairs.is_valid and shapely.get_num_coordinates(stairs) > erosion.DILATION_PIECE_VERTICES
+    pieces = erosion.dilation_pieces([stairs, round_one, small])
+    from_stairs = list(pieces[:-2])
+    assert len(from_stairs) >= 2 and pieces[-2] is round_one and pieces[-1] is small
+    assert all(shapely.get_num_coordinates(p) <= erosion.DILATION_PIECE_VERTICES for p in from_stairs)
+    assert shapely.union_all(from_stairs).symmetric_difference(stairs).area <= 1e-12 * stairs.area
+    # Below a rectangle's vertices the cutting stops at rectangles or at a bounded depth.
+    tiny = erosion.dilation_pieces([stairs], max_vertices=4)
+    assert len(from_stairs) < len(tiny) <= 2 ** erosion._MAX_CUT_DEPTH
+    assert shapely.union_all(tiny).symmetric_difference(stairs).area <= 1e-12 * stairs.area
+
+
+def test_erosion_in_pieces_is_the_free_space_eroded_at_once():
+    world = World(shapely.box(0, 0, 10, 10), [_staircase(30, cell=0.2), shapely.box(1, 8, 2, 9)])
+    assert erosion.dilation_pieces(world.obstacles).size > 2
+    for c in (0.1, 0.5, 1.2):
+        ours, direct = eroded_free_space(world, c), world.free.buffer(-c, quad_segs=4)
+        # Both approximate the arcs by chords of pi/8, here and there by other ones: they
+        # differ by less than the arcs' sagitta along the eroded boundary.
+        sagitta = c * (1 - np.cos(np.pi / 16))
+        assert ours.symmetric_difference(direct).area <= sagitta * direct.boundary.length
+        assert ours.area == pytest.approx(direct.area, rel=1e-3)
+
+
 def test_prediction_scales_the_deepest_shallower_erosion_and_is_capped_by_a_deeper_one():
     times = ErosionTimes(boxes(), 4)
     with pytest.raises(RuntimeError, match="calibrate"):

@@ -7,6 +7,12 @@ time budget holds, the bisection reserves each erosion's expected time before st
 (:meth:`~.termination.Checkpoint.reserve`); :class:`ErosionTimes` predicts that time from
 the erosions already timed on the same world, which map preprocessing starts with one
 calibration erosion.
+
+An occupancy grid's obstacles at robot radius 0 are rectilinear staircases, and GEOS dilates
+a long staircase slowly (its offset curve crosses itself at every step: on nav2's depot one
+obstacle of 1 047 vertices took half of each erosion). They are dilated in pieces of a few
+dozen vertices instead (:func:`dilation_pieces`): a union's dilation is the union of its
+pieces' dilations, so the eroded free space is the same set.
 """
 from __future__ import annotations
 
@@ -33,14 +39,83 @@ PREDICTION_MARGIN = 1.5
 SECONDS_PER_VERTEX = 50e-6
 
 
+#: Rectilinear obstacles with more vertices than this are dilated in pieces of at most this
+#: many (:func:`dilation_pieces`). On nav2's depot at robot radius 0, the erosions of a
+#: corridor bisection took 3.6 s whole, 1.5 s in pieces of 64 vertices, 0.9 s in pieces of
+#: 32 and 0.8 s in pieces of 24. Rounded outlines (inflated obstacles, polygon maps) gain
+#: nothing from it (depot at 0.2 m: 0.54 s whole, 0.60 s in pieces of 32) and stay whole.
+DILATION_PIECE_VERTICES = 32
+
+#: Halvings of an obstacle's bounding box at most, when cutting it into pieces (so at most
+#: 2^12 pieces of one obstacle, whatever its shape).
+_MAX_CUT_DEPTH = 12
+
+#: Coordinates of a rectangle's ring: a piece this simple is not cut further.
+_RECTANGLE_COORDINATES = 5
+
+
 def eroded_free_space(world: World, c: float, quad_segs: int = 4):
     """The free space eroded by ``c`` (``world.free.buffer(-c)``), computed as the border
-    eroded by c minus the obstacles dilated by c, each on its own: the same geometry, but on
-    occupancy grids' staircase outlines several times faster than eroding the whole free
-    space at once (whose offset curves intersect everywhere)."""
-    grown = shapely.buffer(np.array(world.obstacles, dtype=object), c, quad_segs=quad_segs)
+    eroded by c minus the obstacles dilated by c, each on its own (and the long rectilinear
+    ones in pieces, :func:`dilation_pieces`): the same geometry, but on occupancy grids'
+    staircase outlines several times faster than eroding the whole free space at once (whose
+    offset curves intersect everywhere)."""
+    pieces = world.cached("dilation pieces", lambda: dilation_pieces(world.obstacles))
+    grown = shapely.buffer(pieces, c, quad_segs=quad_segs)
     border = world.border.buffer(-c, quad_segs=quad_segs)
     return border.difference(polygon_union(list(grown))) if len(grown) else border
+
+
+def dilation_pieces(obstacles, max_vertices: int = DILATION_PIECE_VERTICES) -> np.ndarray:
+    """The obstacles as polygons to dilate one by one, (M,) object array: each rectilinear
+    obstacle (every edge axis-parallel, as a grid's cells at robot radius 0) with more than
+    ``max_vertices`` vertices cut, by halving its bounding box along the longer side, into
+    pieces with at most that many (rectangles at least; at most :data:`_MAX_CUT_DEPTH`
+    halvings deep); the others as they
+    are. The pieces of an obstacle are its intersections with boxes that meet only at their
+    edges, so their union is the obstacle; an obstacle whose pieces do not add up to its area
+    (never seen) stays whole."""
+    out = []
+    for polygon in obstacles:
+        if shapely.get_num_coordinates(polygon) > max_vertices and _rectilinear(polygon):
+            pieces = _cut(polygon, max_vertices, _MAX_CUT_DEPTH)
+            area = float(np.sum(shapely.area(np.array(pieces, dtype=object))))
+            if abs(area - polygon.area) <= 1e-9 * polygon.area and all(p.is_valid for p in pieces):
+                out += pieces
+                continue
+        out.append(polygon)
+    return np.array(out, dtype=object)
+
+
+def _rectilinear(polygon) -> bool:
+    """Whether every edge of the polygon's rings is axis-parallel."""
+    for ring in shapely.get_rings(shapely.get_parts(polygon)):
+        step = np.diff(shapely.get_coordinates(ring), axis=0)
+        if not np.all((step[:, 0] == 0) | (step[:, 1] == 0)):
+            return False
+    return True
+
+
+def _cut(polygon, max_vertices: int, depth: int) -> list:
+    """The polygon's pieces of at most ``max_vertices`` vertices (list of Polygons)."""
+    if shapely.get_num_coordinates(polygon) <= max(max_vertices, _RECTANGLE_COORDINATES) or depth == 0:
+        return [polygon]
+    x0, y0, x1, y1 = polygon.bounds
+    if x1 - x0 >= y1 - y0:
+        middle = 0.5 * (x0 + x1)
+        halves = [(x0, y0, middle, y1), (middle, y0, x1, y1)]
+    else:
+        middle = 0.5 * (y0 + y1)
+        halves = [(x0, y0, x1, middle), (x0, middle, x1, y1)]
+    pieces = []
+    for half in halves:
+        part = shapely.intersection(polygon, shapely.box(*half))
+        # Lines and points where the polygon only touches the cut have no area: the other
+        # half's piece holds them.
+        for piece in getattr(part, "geoms", [part]):
+            if piece.geom_type == "Polygon" and not piece.is_empty:
+                pieces += _cut(piece, max_vertices, depth - 1)
+    return pieces
 
 
 class ErosionTimes:
