@@ -40,10 +40,10 @@ SECONDS_PER_VERTEX = 50e-6
 
 
 #: Rectilinear obstacles with more vertices than this are dilated in pieces of at most this
-#: many (:func:`dilation_pieces`). On nav2's depot at robot radius 0, the erosions of a
-#: corridor bisection took 3.6 s whole, 1.5 s in pieces of 64 vertices, 0.9 s in pieces of
-#: 32 and 0.8 s in pieces of 24. Rounded outlines (inflated obstacles, polygon maps) gain
-#: nothing from it (depot at 0.2 m: 0.54 s whole, 0.60 s in pieces of 32) and stay whole.
+#: many (:func:`dilation_pieces`): on nav2's depot at robot radius 0 this cut a first plan's
+#: seeding with corridor safety to 0.43-0.64 of its instructions (docs/performance.md,
+#: *Decisions*; pieces of 64 vertices gained less, of 24 little more). Rounded outlines
+#: (inflated obstacles, polygon maps) gained nothing from pieces in a trial and stay whole.
 DILATION_PIECE_VERTICES = 32
 
 #: Halvings of an obstacle's bounding box at most, when cutting it into pieces (so at most
