@@ -57,6 +57,28 @@ def test_erosion_in_pieces_is_the_free_space_eroded_at_once():
         assert ours.area == pytest.approx(direct.area, rel=1e-3)
 
 
+def test_pieces_of_random_grid_obstacles_make_them_up_holes_included():
+    # Occupancy grids at robot radius 0: obstacles with holes, notches and cells touching at
+    # corners. Every obstacle's pieces cover exactly it, and the erosion matches.
+    from moea_planner.core.occupancy import grid_world
+    rng = np.random.default_rng(7)
+    for density in (0.35, 0.55):
+        cells = np.where(rng.random((48, 48)) < density, 100, 0).astype(np.int8)
+        cells[20:28, 20:28] = 0                                     # a free hole in a blob
+        cells[18:30, 18] = cells[18:30, 29] = cells[18, 18:30] = cells[29, 18:30] = 100
+        world = grid_world(cells, 0.1)
+        pieces = erosion.dilation_pieces(world.obstacles)
+        assert len(pieces) > len(world.obstacles)
+        for obstacle in world.obstacles:
+            mine = [p for p in pieces if p.intersects(obstacle.representative_point())
+                    or obstacle.contains(p.representative_point())]
+            assert shapely.union_all(mine).symmetric_difference(obstacle).area <= 1e-12 * obstacle.area
+        assert float(np.sum(shapely.area(pieces))) == pytest.approx(
+            float(np.sum(shapely.area(np.array(world.obstacles, dtype=object)))), rel=1e-12)
+        ours, direct = eroded_free_space(world, 0.25), world.free.buffer(-0.25, quad_segs=4)
+        assert ours.symmetric_difference(direct).area <= 0.25 * (1 - np.cos(np.pi / 16)) * direct.boundary.length
+
+
 def test_prediction_scales_the_deepest_shallower_erosion_and_is_capped_by_a_deeper_one():
     times = ErosionTimes(boxes(), 4)
     with pytest.raises(RuntimeError, match="calibrate"):

@@ -74,7 +74,8 @@ def dilation_pieces(obstacles, max_vertices: int = DILATION_PIECE_VERTICES) -> n
     halvings deep); the others as they
     are. The pieces of an obstacle are its intersections with boxes that meet only at their
     edges, so their union is the obstacle; an obstacle whose pieces do not add up to its area
-    (never seen) stays whole."""
+    (never seen) stays whole. A grid placed with a yaw has no axis-parallel edges: its
+    obstacles stay whole."""
     out = []
     for polygon in obstacles:
         if shapely.get_num_coordinates(polygon) > max_vertices and _rectilinear(polygon):
