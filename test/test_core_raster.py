@@ -108,6 +108,31 @@ def test_without_a_core_the_raster_certifies_nothing(any_density, monkeypatch):
     assert np.array_equal(world.segments_free(a, b), expected)
 
 
+def test_a_raster_that_certifies_almost_nothing_is_not_used(monkeypatch):
+    # Walls one grid cell thick, raster cells three grid cells wide: no raster cell fits in
+    # a wall, so the raster is not sampled; the boundary is still dense, so vertex segments
+    # still take the relate route. The answers stay those of covers.
+    from moea_planner.core.occupancy import grid_world
+    cells = np.zeros((300, 768), np.int8)
+    cells[10:290:6, 5:760] = 100                  # dashed one-cell walls: many vertices
+    cells[10:290:6, 5:760:9] = 0
+    cells[100:108, 300:308] = 100                 # one block holds a few raster cells
+    world = grid_world(cells, 0.05)
+    raster = world._core_raster()
+    assert raster.dense and raster.inside.any() and not raster.certifies
+    assert raster.cell > 2.5 * 0.05
+    relate_calls = []
+    real_relate = shapely.relate_pattern
+    monkeypatch.setattr(shapely, "relate_pattern",
+                        lambda *args: relate_calls.append(1) or real_relate(*args))
+    rng = np.random.default_rng(2)
+    a, b = _hugging_segments(world, rng, 300)
+    expected = shapely.covers(world.free, shapely.linestrings(np.stack([a, b], axis=1)))
+    assert np.array_equal(world.chords_free(a, b), expected)
+    assert np.array_equal(world.segments_free(a, b), expected)
+    assert relate_calls or not world_module._RELATE_NG
+
+
 def test_only_dense_boundaries_get_a_raster():
     world = World.from_coordinates([[[3, 3], [7, 3], [7, 7], [3, 7]]], bounds=[0, 0, 8, 8])
     assert not world._core_raster().certifies          # 5 + 5 vertices for 65 536 cells

@@ -44,6 +44,13 @@ MIN_VERTICES_PER_CELL = 0.02
 #: shorter ones are mostly free, and their ``covers`` is cheap.
 SCREEN_MIN_CELLS = 16
 
+#: Share of the cells with their centre in the core that must be certified for the raster
+#: to be used. Obstacles thinner than a cell get none: nav2's depot at robot radius 0 (walls
+#: one 0.05 m grid cell thick, raster cells of 0.12 m) certifies 2 of its ~2 600 such cells,
+#: so sampling every segment against the raster would reject almost nothing; at 0.2 m the
+#: share is 0.73, on 1 000 random obstacles 0.35.
+MIN_CERTIFIED_SHARE = 0.05
+
 #: Cells per side of the blocks certified first (see :class:`CoreRaster`).
 BLOCK = 4
 
@@ -62,8 +69,12 @@ class CoreRaster:
         origin: (2,) lower-left corner of the grid, map units.
         cell: side of a (square) cell, map units.
         inside: (nx, ny) bool, cell (i, j) spans origin + cell · [i, i+1] × [j, j+1].
-        certifies: whether any cell is inside (False: every screen answers False at once;
-            always False below :data:`MIN_VERTICES_PER_CELL`, where nothing is built).
+        dense: whether the boundary is dense (:data:`MIN_VERTICES_PER_CELL`) and the core not
+            empty: only then is the raster built, and :class:`~.world.World` decides segments
+            from boundary vertices by ``relate_pattern``.
+        certifies: whether the raster is worth using: dense, and at least
+            :data:`MIN_CERTIFIED_SHARE` of the cells with their centre in the core are inside
+            it (False: every screen answers False at once).
     """
 
     def __init__(self, core: BaseGeometry, bounds, boundary_vertices: int,
@@ -81,17 +92,22 @@ class CoreRaster:
         ny = max(1, math.ceil((ymax - ymin) / self.cell))
         self.inside = np.zeros((nx, ny), bool)
         self.certifies = False
-        if core.is_empty or boundary_vertices < MIN_VERTICES_PER_CELL * self.inside.size:
+        self.dense = not core.is_empty and boundary_vertices >= MIN_VERTICES_PER_CELL * self.inside.size
+        if not self.dense:
             return
         # Blocks of BLOCK × BLOCK cells first: solid regions (unknown space round a SLAM map)
         # are certified a block at a time, and only the other blocks' cells one by one.
         block_shape = (math.ceil(nx / BLOCK), math.ceil(ny / BLOCK))
-        blocks = _boxes_inside(core, self.origin, BLOCK * self.cell, block_shape[1],
-                               np.arange(block_shape[0] * block_shape[1])).reshape(block_shape)
-        self.inside[:] = np.repeat(np.repeat(blocks, BLOCK, axis=0), BLOCK, axis=1)[:nx, :ny]
+        blocks, _ = _boxes_inside(core, self.origin, BLOCK * self.cell, block_shape[1],
+                                  np.arange(block_shape[0] * block_shape[1]))
+        self.inside[:] = np.repeat(np.repeat(blocks.reshape(block_shape), BLOCK, axis=0),
+                                   BLOCK, axis=1)[:nx, :ny]
         rest = np.flatnonzero(~self.inside)
-        self.inside.reshape(-1)[rest] = _boxes_inside(core, self.origin, self.cell, ny, rest)
-        self.certifies = bool(self.inside.any())
+        self.inside.reshape(-1)[rest], centred = _boxes_inside(core, self.origin, self.cell, ny, rest)
+        certified = int(self.inside.sum())
+        # The cells of certified blocks have their centres in the core too.
+        self.certifies = certified > 0 and certified >= MIN_CERTIFIED_SHARE * (
+            certified - int(self.inside.reshape(-1)[rest].sum()) + centred)
 
     def worth_screening(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each segment a[i]→b[i] spans at least :data:`SCREEN_MIN_CELLS` cells along
@@ -118,10 +134,10 @@ class CoreRaster:
 
 
 def _boxes_inside(core: BaseGeometry, origin: np.ndarray, size: float, columns: int,
-                  which: np.ndarray) -> np.ndarray:
+                  which: np.ndarray) -> tuple[np.ndarray, int]:
     """Whether ``core`` contains the square boxes of side ``size`` at the flat (row-major)
     indices ``which`` (K,) of a grid of boxes from ``origin`` with ``columns`` boxes along y:
-    (K,) bool."""
+    ((K,) bool, how many of the boxes have their centre in the core)."""
     i, j = np.divmod(which, columns)
     lo_x, lo_y = origin[0] + size * i, origin[1] + size * j
     # Only a box whose centre is in the core can lie inside it: the cheap point test picks
@@ -129,4 +145,4 @@ def _boxes_inside(core: BaseGeometry, origin: np.ndarray, size: float, columns: 
     inside = shapely.contains_xy(core, lo_x + size / 2, lo_y + size / 2)
     k = np.flatnonzero(inside)
     inside[k] = shapely.contains(core, shapely.box(lo_x[k], lo_y[k], lo_x[k] + size, lo_y[k] + size))
-    return inside
+    return inside, len(k)

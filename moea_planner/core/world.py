@@ -266,10 +266,15 @@ class World:
 
         On maps with a dense boundary (occupancy grids), where ``covers`` of a segment
         crossing an obstacle is dear, long segments are first screened by the raster of
-        :meth:`chords_free`, and the rest are decided by :meth:`_covered_dense`.
+        :meth:`chords_free` (where it certifies enough of the obstacles,
+        :attr:`~.core_raster.CoreRaster.certifies`), and the rest are decided by
+        :meth:`_covered_dense`.
         """
         raster = self._core_raster()
         if not raster.certifies:
+            if raster.dense:
+                return self._covered_dense(np.asarray(a, dtype=float).reshape(-1, 2),
+                                           np.asarray(b, dtype=float).reshape(-1, 2))
             return shapely.covers(self.free, _segments(a, b))
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
@@ -301,7 +306,7 @@ class World:
         ta, tb = (a, b) if maybe is None else (a[maybe], b[maybe])
         lines = _segments(ta, tb)
         free = ~shapely.intersects(self._obstacle_core(), lines)
-        if raster.certifies:
+        if raster.dense:
             free[free] = self._covered_dense(ta[free], tb[free], lines[free])
         else:
             free[free] = shapely.covers(self.free, lines[free])
@@ -314,7 +319,8 @@ class World:
     def _covered_dense(self, a: np.ndarray, b: np.ndarray,
                        lines: np.ndarray | None = None) -> np.ndarray:
         """``covers(free, a[i]→b[i])`` for each segment, exactly, on a dense boundary (a map
-        that gets a :meth:`_core_raster`). (N, 2), (N, 2) -> (N,) bool; ``lines``: the
+        whose :meth:`_core_raster` is built: :attr:`~.core_raster.CoreRaster.dense`).
+        (N, 2), (N, 2) -> (N,) bool; ``lines``: the
         segments as LineStrings, if already built.
 
         Segments with an end point at a boundary vertex (paths through obstacle corners: the
@@ -347,7 +353,7 @@ class World:
         first use) that decide the segments from boundary vertices in :meth:`_covered_dense`;
         without levels where that does not use them (a sparse boundary, or GEOS without
         RelateNG)."""
-        used = _RELATE_NG and self._core_raster().certifies
+        used = _RELATE_NG and self._core_raster().dense
         return self.cached("free tiles", lambda: FreeSpaceTiles(
             self.components, self.free.bounds, levels=LEVELS if used else ()))
 
