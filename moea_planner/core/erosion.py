@@ -70,12 +70,11 @@ def dilation_pieces(obstacles, max_vertices: int = DILATION_PIECE_VERTICES) -> n
     """The obstacles as polygons to dilate one by one, (M,) object array: each rectilinear
     obstacle (every edge axis-parallel, as a grid's cells at robot radius 0) with more than
     ``max_vertices`` vertices cut, by halving its bounding box along the longer side, into
-    pieces with at most that many (rectangles at least; at most :data:`_MAX_CUT_DEPTH`
-    halvings deep); the others as they
-    are. The pieces of an obstacle are its intersections with boxes that meet only at their
-    edges, so their union is the obstacle; an obstacle whose pieces do not add up to its area
-    (never seen) stays whole. A grid placed with a yaw has no axis-parallel edges: its
-    obstacles stay whole."""
+    pieces with at most that many (but not below rectangles, and at most
+    :data:`_MAX_CUT_DEPTH` halvings deep); the others as they are. The pieces of an obstacle
+    are its intersections with boxes that meet only at their edges, so their union is the
+    obstacle; an obstacle whose pieces do not add up to its area (never seen) stays whole. A
+    grid placed with a yaw has no axis-parallel edges: its obstacles stay whole."""
     out = []
     for polygon in obstacles:
         if shapely.get_num_coordinates(polygon) > max_vertices and _rectilinear(polygon):
