@@ -42,8 +42,9 @@ SECONDS_PER_VERTEX = 50e-6
 #: Rectilinear obstacles with more vertices than this are dilated in pieces of at most this
 #: many (:func:`dilation_pieces`): on nav2's depot at robot radius 0 this cut a first plan's
 #: seeding with corridor safety to 0.43-0.64 of its instructions (docs/performance.md,
-#: *Decisions*; in a trial larger pieces gained less, smaller ones little more). Rounded outlines
-#: (inflated obstacles, polygon maps) gained nothing from pieces in a trial and stay whole.
+#: *Decisions*; in a trial larger pieces gained less, smaller ones little more). Rounded
+#: outlines (inflated obstacles, polygon maps) gained nothing from pieces in a trial and
+#: stay whole.
 DILATION_PIECE_VERTICES = 32
 
 #: Halvings of an obstacle's bounding box at most, when cutting it into pieces (so at most
