@@ -278,6 +278,43 @@ def test_segment_predicates_equal_covers_on_random_chords(core_vertex_limit, ras
     assert np.array_equal(world.segments_free(a, b), expected)
 
 
+def _hair(world: World) -> float:
+    return max(world_module._CORE_HAIR * float(world.extent.max()),
+               64 * float(np.spacing(np.abs(np.asarray(world.bounds)).max())))
+
+
+@pytest.mark.parametrize("round_corners", [False, True])
+def test_the_obstacle_core_keeps_half_a_hair_from_the_free_space(round_corners, monkeypatch):
+    """Mitred corners keep a grid outline's vertices; acute corners (a needle, a sliver
+    between two obstacles) stay a hair away too; where the check finds the mitred core too
+    near, the round one is used. Either way the segment predicates answer as covers."""
+    if round_corners:
+        monkeypatch.setattr(world_module, "_within", lambda a, b, distance: True)
+    from moea_planner.core.occupancy import grid_world
+    cells = np.zeros((40, 60), np.int8)
+    cells[5:35, 10] = cells[20, 10:50] = cells[8:12, 30:34] = 100
+    grid = grid_world(cells, 0.05)
+    needles = World.from_coordinates([[[1, 1], [9, 1.2], [1, 1.4]], [[2, 3], [8, 3], [8, 8]],
+                                      [[2, 3.0001], [8, 8.0001], [2, 8]]], bounds=[0, 0, 10, 10])
+    for world in (grid, needles):
+        core = world._obstacle_core()
+        assert shapely.distance(core, world.free) >= 0.5 * _hair(world)
+        assert not core.is_empty and core.is_valid
+        rng = np.random.default_rng(4)
+        vertices = shapely.get_coordinates(world.boundary)
+        a = np.vstack([vertices[rng.integers(0, len(vertices), 300)],
+                       rng.uniform(*np.reshape(world.bounds, (2, 2)), (300, 2))])
+        b = np.vstack([vertices[rng.integers(0, len(vertices), 300)],
+                       rng.uniform(*np.reshape(world.bounds, (2, 2)), (300, 2))])
+        expected = shapely.covers(world.free, shapely.linestrings(np.stack([a, b], axis=1)))
+        assert 0 < expected.sum() < len(a)
+        assert np.array_equal(world.chords_free(a, b), expected)
+    grid_coordinates = shapely.get_num_coordinates(grid._obstacle_core())
+    outline_coordinates = shapely.get_num_coordinates(grid.free)
+    # Round corners add vertices at every corner of the cells' outline; mitred ones do not.
+    assert (grid_coordinates > 1.5 * outline_coordinates) == round_corners
+
+
 @pytest.mark.parametrize("raster_density", [0.0, None])
 def test_segments_from_boundary_vertices_are_decided_as_covers_does(raster_density, monkeypatch):
     """On dense boundaries (density 0: this map counts as one) segments with an end at a

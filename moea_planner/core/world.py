@@ -367,10 +367,14 @@ class World:
             self._obstacle_core(), self.free.bounds, shapely.get_num_coordinates(self.boundary)))
 
     def _obstacle_core(self) -> BaseGeometry:
-        """Points at least a hair (1e-6 of the map extent) inside the complement of the
-        free space, prepared (built on first use). The negative buffer approximates its arcs
-        by chords, which stay at least hair · cos(π/8) > 0 deep: the core never reaches the
-        free space."""
+        """Points at least half a hair (1e-6 of the map extent) inside the complement of the
+        free space, prepared (built on first use): the complement eroded by a hair with
+        mitred corners, which keep a rectilinear outline's vertex count where round ones
+        double it (an occupancy grid's cells at robot radius 0), and a prepared
+        ``intersects`` costs with the vertices near the segment (docs/performance.md,
+        *Decisions*). A mitred erosion stays a hair away from every edge, which is checked;
+        where it comes nearer (never seen), the corners are rounded, with chords that stay
+        at least hair · cos(π/8) deep. So the core never reaches the free space."""
         if self._core is None:
             if shapely.get_num_coordinates(self.free) > _CORE_MAX_VERTICES:
                 # Eroding a free space this large costs more than the core saves: its chords
@@ -382,7 +386,10 @@ class World:
                 hair = max(_CORE_HAIR * float(self.extent.max()),
                            64 * float(np.spacing(np.abs(np.asarray(self.bounds)).max())))
                 outside = box(*self.bounds).buffer(10 * hair, join_style="mitre").difference(self.free)
-                self._core = outside.buffer(-hair, quad_segs=2)
+                self._core = outside.buffer(-hair, join_style="mitre")
+                shapely.prepare(self._core)            # before the check: it is quick prepared
+                if _within(self._core, self.free, 0.5 * hair):
+                    self._core = outside.buffer(-hair, quad_segs=2)
             shapely.prepare(self._core)
         return self._core
 
@@ -559,6 +566,13 @@ def simplified_outward(polygons: Sequence[BaseGeometry], growth: float, *,
     ok = (shapely.covers(geoms, simple) if inward else shapely.covers(simple, geoms))
     ok &= ~shapely.is_empty(simple) & shapely.is_valid(simple)
     return [s if good else g for s, g, good in zip(simple.tolist(), polygons, ok.tolist())]
+
+
+def _within(a: BaseGeometry, b: BaseGeometry, distance: float) -> bool:
+    """Whether geometries a and b come within ``distance`` of each other (Shapely >= 2.1's
+    dwithin, prepared; Shapely 2.0 computes the distance)."""
+    dwithin = getattr(shapely, "dwithin", None)
+    return bool(dwithin(a, b, distance) if dwithin else shapely.distance(a, b) <= distance)
 
 
 def polygon_union(polygons) -> BaseGeometry:
