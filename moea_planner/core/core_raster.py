@@ -102,12 +102,11 @@ class CoreRaster:
                                   np.arange(block_shape[0] * block_shape[1]))
         self.inside[:] = np.repeat(np.repeat(blocks.reshape(block_shape), BLOCK, axis=0),
                                    BLOCK, axis=1)[:nx, :ny]
+        in_blocks = int(self.inside.sum())       # their centres are in the core too
         rest = np.flatnonzero(~self.inside)
         self.inside.reshape(-1)[rest], centred = _boxes_inside(core, self.origin, self.cell, ny, rest)
         certified = int(self.inside.sum())
-        # The cells of certified blocks have their centres in the core too.
-        self.certifies = certified > 0 and certified >= MIN_CERTIFIED_SHARE * (
-            certified - int(self.inside.reshape(-1)[rest].sum()) + centred)
+        self.certifies = certified > 0 and certified >= MIN_CERTIFIED_SHARE * (in_blocks + centred)
 
     def worth_screening(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each segment a[i]→b[i] spans at least :data:`SCREEN_MIN_CELLS` cells along

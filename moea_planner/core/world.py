@@ -271,13 +271,12 @@ class World:
         :meth:`_covered_dense`.
         """
         raster = self._core_raster()
-        if not raster.certifies:
-            if raster.dense:
-                return self._covered_dense(np.asarray(a, dtype=float).reshape(-1, 2),
-                                           np.asarray(b, dtype=float).reshape(-1, 2))
+        if not raster.dense:
             return shapely.covers(self.free, _segments(a, b))
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
+        if not raster.certifies:
+            return self._covered_dense(a, b)
         long = np.flatnonzero(raster.worth_screening(a, b))
         blocked = long[raster.blocked(a[long], b[long])]
         if len(blocked) == 0:
