@@ -27,10 +27,11 @@ Per set it measures:
    of it: its taut path when the route is among those of the exact shortest path and of the
    ROUTE_SEARCH shortest paths of other routes that ``seeding.route_seeds`` finds by blocking
    corridors in turn (computed per case and world, the same for every seed); otherwise the
-   set's shortest path of the route. Put a barrier across its corridor: ``seeding._barrier_across``
-   on that path (from its bend nearest the middle to the boundary along the outer bisector),
-   with the first end moved to the boundary point nearest to it: a taut path bends at obstacle
-   corners, so nothing moves; the set's paths bend in free space, and the visibility graph,
+   set's shortest path of the route. Put a barrier across its corridor:
+   ``route_barriers.barrier_across`` on that path (from its bend nearest the middle to the
+   boundary along the outer bisector), with the first end moved to the boundary point nearest
+   to it: a taut path bends at obstacle corners, so nothing moves; the set's paths bend in
+   free space, and the visibility graph,
    whose vertices are obstacle corners, cannot bend round a barrier end there, so the search
    would not be exact (it rounds the nearest corners instead, with turns of up to 180 deg) and
    the corridor could leak past the barrier. Then find the exact shortest path avoiding the
@@ -88,7 +89,8 @@ from moea_planner.core import (NoValidPathError, PlannerConfig, PlannerError,  #
 from moea_planner.core.corridor import CorridorMeasure  # noqa: E402
 from moea_planner.core.pareto import dominated_by  # noqa: E402
 from moea_planner.core.routes import RouteSignature  # noqa: E402
-from moea_planner.core.seeding import _barrier_across, clearance_bottleneck, route_seeds  # noqa: E402
+from moea_planner.core.route_barriers import barrier_across  # noqa: E402
+from moea_planner.core.seeding import clearance_bottleneck, route_seeds  # noqa: E402
 from moea_planner.core.visibility import VisibilityGraph  # noqa: E402
 from moea_planner.maps import load_map  # noqa: E402
 
@@ -133,12 +135,12 @@ def route_paths(world, start, goal, count: int = ROUTE_SEARCH) -> dict[bytes, np
 
 
 def _barrier(world, path: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """``seeding._barrier_across(world, path)`` with its first end moved to the boundary point
-    nearest to it, and how far it moved (metres); None when there is no barrier. On a taut
+    """``route_barriers.barrier_across(world, path)`` with its first end moved to the boundary
+    point nearest to it, and how far it moved (metres); None when there is no barrier. On a taut
     path the first end is an obstacle corner already (it moves 0); on any other path it is a
     bend in free space, which the visibility graph cannot bend at: the search would not be
     exact (paths round the nearest corners instead) and the corridor could leak past it."""
-    barrier = _barrier_across(world, path)
+    barrier = barrier_across(world, path)
     if barrier is None:
         return None
     line = shapely.shortest_line(shapely.Point(barrier[0]), world.boundary)
@@ -555,7 +557,7 @@ def main(argv=None) -> int:
           f"= min({ENDPOINT_ZONE:g}, dist/4)) / best eq. 3 clearance, on the exact reference world")
     print(f"{note}c.limit / p.limit: the corridor / plain bottleneck limits (largest c keeping start and "
           "goal connected in the free space eroded by c, with / without the endpoint zones)")
-    print(f"{note}blocking: barrier (_barrier_across, its first end moved to the nearest boundary "
+    print(f"{note}blocking: barrier (barrier_across, its first end moved to the nearest boundary "
           f"point) across the best compromise's route: on its taut path when route_seeds finds it "
           f"among the first {ROUTE_SEARCH + 1} routes (taut), else on the set's shortest path of it; "
           f"repeated across the path found while that keeps the route (<= {MAX_BARRIERS}); alt: "

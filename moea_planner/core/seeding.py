@@ -27,6 +27,7 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning
 from .corridor import CorridorMeasure
 from .erosion import ErosionTimes
 from .errors import InvalidMapError, NoValidPathError
+from .route_barriers import barrier_across, separates
 from .routes import RouteSignature
 from .termination import Checkpoint, no_checkpoint, polled_blocks
 from .visibility import VisibilityGraph
@@ -123,7 +124,8 @@ def route_seeds(world: World, start: np.ndarray, goal: np.ndarray, first: np.nda
     path found is blocked by a barrier across the free space at its middle (perpendicular to
     it at half its length, from the obstacle on one side to the one on the other) and the
     shortest path avoiding every barrier so far is searched again; a path of a route already
-    found is not kept. Stops early when no path avoids the barriers. ``signature``: the run's
+    found is not kept. Stops early when no path avoids the barriers (told from the geometry,
+    :func:`~.route_barriers.separates`, before searching). ``signature``: the run's
     :class:`~.routes.RouteSignature` for these endpoints, if it has one already.
     """
     if count <= 0:
@@ -135,10 +137,13 @@ def route_seeds(world: World, start: np.ndarray, goal: np.ndarray, first: np.nda
     for _ in range(2 * count):
         if len(found) >= count:
             break
-        barrier = _barrier_across(world, last)
+        barrier = barrier_across(world, last)
         if barrier is None:
             break
         barriers.append(barrier)
+        checkpoint()
+        if separates(world, start, goal, np.array(barriers)):
+            break        # no way round them: the search would only learn it by exhaustion
         try:
             last = graph.shortest_path(start, goal, checkpoint, np.array(barriers))
         except NoValidPathError:
@@ -148,45 +153,6 @@ def route_seeds(world: World, start: np.ndarray, goal: np.ndarray, first: np.nda
             seen.add(key)
             found.append(last)
     return found
-
-
-def _barrier_across(world: World, path: np.ndarray) -> np.ndarray | None:
-    """A segment (2, 2) that blocks the path's corridor and no other: from the path's bend
-    nearest its middle (an obstacle corner the path goes round) away from that obstacle, along
-    the outer bisector of the turn, to the nearest boundary point; for a path without bends,
-    across the free space through its middle, perpendicular to it. None where no boundary
-    lies that way (or the path has no length)."""
-    steps = np.diff(path, axis=0)
-    lengths = np.hypot(steps[:, 0], steps[:, 1])
-    total = float(lengths.sum())
-    if total <= 0:
-        return None
-    reach = 2.0 * float(np.hypot(*world.extent))
-    tiny = 1e-9 * reach
-    if len(path) > 2:
-        at = np.cumsum(lengths)[:-1]                    # arc length of each bend
-        k = int(np.argmin(np.abs(at - 0.5 * total))) + 1
-        incoming = steps[k - 1] / lengths[k - 1]
-        outgoing = steps[k] / lengths[k]
-        outward = incoming - outgoing
-        norm = float(np.hypot(*outward))
-        if norm > 1e-12:
-            origin, direction = path[k], outward / norm
-            ray = shapely.LineString([origin, origin + reach * direction])
-            along = (shapely.get_coordinates(shapely.intersection(ray, world.boundary))
-                     - origin) @ direction
-            along = along[along > tiny]
-            return None if len(along) == 0 else np.array([origin, origin + along.min() * direction])
-    k = min(int(np.searchsorted(np.cumsum(lengths), 0.5 * total)), len(steps) - 1)
-    t = steps[k] / lengths[k]
-    middle = path[k] + (0.5 * total - (np.cumsum(lengths)[k] - lengths[k])) * t
-    normal = np.array([-t[1], t[0]])
-    ray = shapely.LineString([middle - reach * normal, middle + reach * normal])
-    along = (shapely.get_coordinates(shapely.intersection(ray, world.boundary)) - middle) @ normal
-    below, above = along[along < -tiny], along[along > tiny]
-    if len(below) == 0 or len(above) == 0:
-        return None
-    return np.array([middle + below.max() * normal, middle + above.min() * normal])
 
 
 def safest_path(world: World, start: np.ndarray, goal: np.ndarray, cells: int = 20,

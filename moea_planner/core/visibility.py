@@ -259,8 +259,9 @@ class VisibilityGraph:
         """Exact Euclidean shortest collision-free path, (N, 2) float64, start and goal
         included. ``barriers`` (Q, 2, 2): segments the path must not touch (per query: the
         map's edge states stay valid without them); exact only for barriers whose both ends
-        lie on the free space's boundary (as :func:`~.seeding.route_seeds` builds them),
-        since the graph bends at the boundary's corners only, never round a barrier's end.
+        lie on the free space's boundary or just beyond it (as
+        :func:`~.route_barriers.barrier_across` builds them), since the graph bends at the
+        boundary's corners only, never round a barrier's end.
 
         Raises:
             NoValidPathError: no free route joins start and goal.
