@@ -7,7 +7,9 @@ visibility graph, the boundary tiles and the safety grid, each part's time kept)
 case (a start/goal pair, see below), on the prepared world:
 
 * ``plan(world, start, goal, PlannerConfig(), rng=seed)`` with the paper's defaults
-  (80 x 100) for seeds 0..S-1: median ``elapsed_s`` (plan), median ``seed_time_s``, the
+  (80 x 100) for seeds 0..S-1: median ``elapsed_s`` (plan), seed 0's ``elapsed_s`` (first:
+  the case's first plan, which checks the visibility edges its endpoints and route searches
+  need; the later seeds on the case find them checked), median ``seed_time_s``, the
   set's size, its shortest length over the exact shortest path (``shortest_path`` on a
   separately built ``grid_world`` of the same grid: no simplification, its own visibility
   graph, never the planner's world) and its best clearance (-min safety) over the
@@ -413,6 +415,11 @@ class CaseRun:
         return statistics.median(p["elapsed_s"] for p in self.plans) if self.plans else math.nan
 
     @property
+    def first_s(self) -> float:
+        """Seed 0's plan time: the case's first plan (see the module docstring)."""
+        return self.plans[0]["elapsed_s"] if self.plans and self.plans[0]["seed"] == 0 else math.nan
+
+    @property
     def seed_s(self) -> float:
         return statistics.median(p["seed_time_s"] for p in self.plans) if self.plans else math.nan
 
@@ -547,14 +554,14 @@ def preprocessing_table(pre: list[dict], markdown: bool) -> str:
 
 
 def case_table(runs: list[CaseRun], markdown: bool) -> str:
-    headers = ["map", "r m", "case", "dist m", "plan s", "seed s", "dijk ms", "plan/dijk", "set",
+    headers = ["map", "r m", "case", "dist m", "plan s", "first s", "seed s", "dijk ms", "plan/dijk", "set",
                "len/exact", "clear m", "limit m", "clear/limit", "budget s", "b.set", "viol", "flags"]
     rows = []
     for r in runs:
         size = statistics.median(p["size"] for p in r.plans) if r.plans else 0
         clear = min((p["best_clearance"] for p in r.plans), default=math.nan)
         rows.append([r.map, f"{r.radius:g}", str(r.case.index), _f(r.case.distance, 2),
-                     _f(r.plan_s, 3), _f(r.seed_s, 3), _f(1e3 * r.dijkstra_s, 1), _f(r.ratio, 1),
+                     _f(r.plan_s, 3), _f(r.first_s, 3), _f(r.seed_s, 3), _f(1e3 * r.dijkstra_s, 1), _f(r.ratio, 1),
                      f"{size:g}", _f(r.length_ratio, 5), _f(clear, 3),
                      _f(r.reference["bottleneck"], 3), _f(r.clearance_ratio, 4),
                      _f(r.budget.get("elapsed_s", math.nan), 3), str(r.budget.get("size", 0)),
@@ -791,6 +798,8 @@ def main(argv=None) -> int:
     if args.markdown:
         print()                        # a Markdown table runs on until a blank line
     note = "" if args.markdown else "# "
+    print(f"{note}first s: seed 0's plan, the case's first (later seeds find the visibility edges its "
+          "endpoints need already checked)")
     print(f"{note}dist: start-goal distance; dijk: 8-connected grid Dijkstra on the inflated raw grid "
           f"(graph + search, median of {args.dijkstra_repeats}); set: median Pareto-set size")
     print(f"{note}limit: bottleneck clearance (largest c keeping start and goal connected in the free "
@@ -832,7 +841,7 @@ def main(argv=None) -> int:
             "runs": [{"map": r.map, "radius": r.radius, "case": r.case.index,
                       "start": r.case.start, "goal": r.case.goal, "distance": r.case.distance,
                       "reference": r.reference, "plans": r.plans, "budget": r.budget,
-                      "plan_s": r.plan_s, "seed_time_s": r.seed_s,
+                      "plan_s": r.plan_s, "first_plan_s": r.first_s, "seed_time_s": r.seed_s,
                       "dijkstra_s": r.dijkstra_s, "dijkstra_length": r.dijkstra_length,
                       "plan_over_dijkstra": r.ratio, "length_ratio": r.length_ratio,
                       "clearance_ratio": r.clearance_ratio,
