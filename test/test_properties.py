@@ -111,6 +111,34 @@ def test_lazy_a_star_checks_few_edges_and_remembers_them(monkeypatch):
     assert sum(checked[before:]) <= sum(checked[:before])
 
 
+def test_queued_runs_leave_the_queue_in_the_order_of_single_entries():
+    """Runs of sorted entries (one per expanded vertex) and single entries, with ties in f and
+    g, popped while more are queued: the same order as queuing every entry on its own."""
+    import heapq
+
+    rng = np.random.default_rng(11)
+    merged, single, popped, expected = [], [], [], []
+    for u in range(60):
+        k = int(rng.integers(1, 12))
+        f = rng.integers(0, 6, k).astype(float)          # many ties
+        g = rng.integers(0, 3, k).astype(float)
+        v = rng.choice(500, k, replace=False)
+        e = u * 100 + np.arange(k)
+        order = np.lexsort((e, v, g, f))
+        visibility._push_run(merged, u, f[order].tolist(), g[order].tolist(),
+                             v[order].tolist(), e[order].tolist())
+        for i in order.tolist():
+            heapq.heappush(single, (f[i], g[i], int(v[i]), u, 0, int(e[i])))
+        goal_entry = (float(rng.integers(0, 6)), 0.0, 500, u, 2, -1)
+        heapq.heappush(merged, goal_entry), heapq.heappush(single, goal_entry)
+        for _ in range(int(rng.integers(0, 8))):
+            if single:
+                popped.append(visibility._pop(merged)), expected.append(heapq.heappop(single))
+    while single:
+        popped.append(visibility._pop(merged)), expected.append(heapq.heappop(single))
+    assert not merged and popped == expected
+
+
 def test_tangent_pairs_in_any_block_size_equal_the_pairwise_test(monkeypatch):
     rng = np.random.default_rng(7)
     world = random_world(rng, 12, size=10.0)

@@ -15,7 +15,9 @@ boundary of thousands of vertices) is decided lazily and remembered per map:
   (lazy A*, as in lazy PRM, Bohlin & Kavraki 2000): it checks only edges whose end could lie
   on a path shorter than the optimum. The popped edges are checked in batches (the next
   entries of the queue with them), which costs one GEOS call per batch. A* with a consistent
-  heuristic over exactly the free edges returns the exact shortest path.
+  heuristic over exactly the free edges returns the exact shortest path. An expanded
+  vertex's queue entries enter the queue as one sorted run, one entry at a time, since most
+  of them are never popped.
 * :meth:`VisibilityGraph.check_all` decides every candidate (map preprocessing, when the
   candidates are few).
 
@@ -280,6 +282,28 @@ class VisibilityGraph:
         return np.vstack([start, self.vertices[route], goal])
 
 
+def _push_run(queue: list, u: int, f: list, g: list, v: list, e: list) -> None:
+    """Queue vertex u's edge entries (f[i], g[i], v[i], u, 0, e[i]), given in queue order, as
+    one run: only its first entry is in the queue, carrying the run and its position, and
+    :func:`_pop` queues the next one when it pops it (a k-way merge). Entries leave the queue
+    in the order they would if all had been queued at once; most are never popped before the
+    search ends. Entries are unique, so the carried run is never compared."""
+    heapq.heappush(queue, (f[0], g[0], v[0], u, 0, e[0], (f, g, v, e), 0))
+
+
+def _pop(queue: list) -> tuple:
+    """Pop the queue's first entry as (f, g, vertex, parent, kind, edge), queuing its run's
+    next entry (:func:`_push_run`) first."""
+    entry = heapq.heappop(queue)
+    if len(entry) == 6:
+        return entry
+    f, g, v, u, kind, e, run, i = entry
+    i += 1
+    if i < len(run[0]):
+        heapq.heappush(queue, (run[0][i], run[1][i], run[2][i], u, 0, run[3][i], run, i))
+    return f, g, v, u, kind, e
+
+
 class _Search:
     """One lazy A* query of a :class:`VisibilityGraph` (its state lives here, not in the
     graph, which only accumulates edge states)."""
@@ -329,7 +353,7 @@ class _Search:
                  zip(self.from_start.tolist(), g0.tolist(), self.heuristic[self.from_start].tolist())]
         heapq.heapify(queue)
         while queue:
-            entry = heapq.heappop(queue)
+            entry = _pop(queue)
             f, g, v, u, kind, edge = entry
             if closed[v]:
                 continue
@@ -351,7 +375,7 @@ class _Search:
         batch = [entry]
         held = []
         while queue and len(batch) < _CHECK_BATCH and len(held) < 2 * _CHECK_BATCH:
-            other = heapq.heappop(queue)
+            other = _pop(queue)
             held.append(other)
             if not closed[other[2]] and self._state(other) == _UNKNOWN:
                 batch.append(other)
@@ -404,12 +428,16 @@ class _Search:
         edges, neighbours, state = edges[keep], neighbours[keep], state[keep]
         g_new = g + graph.length[edges]
         keep = g_new < best[neighbours]
-        for v, e, gv, known in zip(neighbours[keep].tolist(), edges[keep].tolist(),
-                                   g_new[keep].tolist(), (state[keep] == _FREE).tolist()):
-            if gv < best[v]:
-                if known:
-                    best[v] = gv
-                heapq.heappush(queue, (gv + self.heuristic[v], gv, v, u, 0, e))
+        edges, neighbours, g_new = edges[keep], neighbours[keep], g_new[keep]
+        known = state[keep] == _FREE               # a real path of cost g_new to its vertex
+        best[neighbours[known]] = g_new[known]     # (each neighbour once)
+        if len(edges):
+            # The entries (f, g, v, u, 0, e) of u, in queue order, enter the queue one at a
+            # time (_pop): most are never popped before the search ends.
+            f = g_new + self.heuristic[neighbours]
+            order = np.lexsort((edges, neighbours, g_new, f))
+            _push_run(queue, u, f[order].tolist(), g_new[order].tolist(),
+                      neighbours[order].tolist(), edges[order].tolist())
         if self.goal_state[u] not in (0, _BLOCKED):
             d = graph.vertices[u] - self.goal
             gg = g + float(np.sqrt(d[0] * d[0] + d[1] * d[1]))
