@@ -125,3 +125,19 @@ def test_separation_agrees_with_the_exhaustive_search_on_random_maps(seed):
         if cut:
             break
         last = VisibilityGraph.of(world).shortest_path(start, goal, barriers=np.array(barriers))
+
+
+def test_an_overlay_geos_cannot_node_leaves_the_answer_to_the_search(monkeypatch):
+    from shapely.errors import GEOSException
+
+    world = _block_world()
+    both = np.array([[[10, 7], [10, 10]], [[10, 3], [10, 0]]], float)
+    assert separates(world, START, GOAL, both)
+
+    def fails(*args, **kwargs):
+        raise GEOSException("TopologyException: side location conflict")
+
+    monkeypatch.setattr(shapely, "polygonize", fails)
+    assert separates(world, START, GOAL, both) is False
+    first = shortest_path(world, START, GOAL)
+    assert len(route_seeds(world, START, GOAL, first, 5)) == 1     # the search said it instead

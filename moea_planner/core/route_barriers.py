@@ -18,6 +18,7 @@ import numpy as np
 import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
+from shapely.errors import GEOSException
 
 from .world import World
 
@@ -87,18 +88,10 @@ def separates(world: World, start: np.ndarray, goal: np.ndarray, barriers: np.nd
         barriers: (Q, 2, 2) segments, each with its ends on the boundary or beyond it.
     """
     cut = shapely.multilinestrings(shapely.linestrings(np.asarray(barriers, float)))
-    region = world.region_of(np.asarray(start, float)[None])[0]
-    faces = []
-    for k in np.flatnonzero(world.regions == region).tolist():
-        component = world.components[k]
-        if not component.intersects(cut):
-            faces.append(component)
-            continue
-        pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(
-            shapely.union(component.boundary, cut))))
-        # Polygonize also returns the obstacles inside the polygon as faces: keep the free ones.
-        faces.extend(pieces[shapely.contains(component, shapely.point_on_surface(pieces))])
-    faces = np.array(faces, dtype=object)
+    try:
+        faces = _faces(world, start, cut)
+    except GEOSException:
+        return False         # an overlay GEOS cannot node: say nothing, the search will tell
     pinches = shapely.points(world.pinches)
     pinches = pinches[~shapely.intersects(cut, pinches)]
     # Faces are nodes 0..F-1, pinches F..F+P-1; a pinch links the faces that touch it.
@@ -111,3 +104,20 @@ def separates(world: World, start: np.ndarray, goal: np.ndarray, barriers: np.nd
     if not (at_start.size and at_goal.size):
         return False         # a face lost to rounding: say nothing, the search will tell
     return not np.intersect1d(at_start, at_goal).size
+
+
+def _faces(world: World, start: np.ndarray, cut) -> np.ndarray:
+    """The polygons of the start's region, those that ``cut`` (a MultiLineString) crosses cut
+    into faces: (F,) object array of Polygons."""
+    region = world.region_of(np.asarray(start, float)[None])[0]
+    faces = []
+    for k in np.flatnonzero(world.regions == region).tolist():
+        component = world.components[k]
+        if not component.intersects(cut):
+            faces.append(component)
+            continue
+        pieces = shapely.get_parts(shapely.polygonize(shapely.get_parts(
+            shapely.union(component.boundary, cut))))
+        # Polygonize also returns the obstacles inside the polygon as faces: keep the free ones.
+        faces.extend(pieces[shapely.contains(component, shapely.point_on_surface(pieces))])
+    return np.array(faces, dtype=object)
