@@ -141,11 +141,12 @@ def route_seeds(world: World, start: np.ndarray, goal: np.ndarray, first: np.nda
         if barrier is None:
             break
         barriers.append(barrier)
+        blocking = np.array(barriers)
         checkpoint()
-        if separates(world, start, goal, np.array(barriers)):
+        if separates(world, start, goal, blocking):
             break        # no way round them: the search would only learn it by exhaustion
         try:
-            last = graph.shortest_path(start, goal, checkpoint, np.array(barriers))
+            last = graph.shortest_path(start, goal, checkpoint, blocking)
         except NoValidPathError:
             break
         key = signature.of_paths([last])[0].tobytes()
