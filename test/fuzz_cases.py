@@ -1114,7 +1114,7 @@ INFLATION_SHORTFALL = 1 - math.cos(3 * math.pi / 32) / math.cos(math.pi / 16)
 
 
 #: Names of the known bugs below that the current core still has: the fuzz test tolerates a
-#: failure only with one of these signatures (the others would be regressions). All six
+#: failure only with one of these signatures (the others would be regressions). All seven
 #: found so far are fixed; the classifier still names a failure that brings one back.
 OPEN_BUGS: set[str] = set()
 
@@ -1125,6 +1125,8 @@ def known_bug(case: Case, outcome) -> str | None:
     if (case.robot_radius > 0 and rules <= {"radius violated", "clearance"}
             and outcome.radius_excess <= INFLATION_SHORTFALL + 1e-9):
         geoms = oracle_geometry(case)
+        if _shortest_edge(geoms.obstacles + [geoms.border]) < SHORT_EDGE * case.robot_radius:
+            return "inflation short beside an edge much shorter than the radius"
         if any(isinstance(g, MultiPolygon) for g in geoms.obstacles + [geoms.border]):
             return "radius inflation ignores multi-part obstacles"
         return "radius inflation not conservative"
@@ -1139,6 +1141,23 @@ def known_bug(case: Case, outcome) -> str | None:
             and free_space_deviation(case) > oracle_geometry(case).tol):
         return "free space deviates from the input far from the origin"
     return None
+
+
+#: An edge shorter than this fraction of the robot radius made GEOS merge the fillets of its
+#: two corners into chords wider than the inflation scale allowed for (fixed by checking every
+#: inflated outline's distance, World's ``_inflated``).
+SHORT_EDGE = 1e-2
+
+
+def _shortest_edge(geometries) -> float:
+    """The shortest non-zero edge of the geometries' rings, map units (inf without one)."""
+    shortest = math.inf
+    for ring in shapely.get_rings(shapely.get_parts(np.array(geometries, dtype=object))):
+        step = np.hypot(*np.diff(shapely.get_coordinates(ring), axis=0).T)
+        step = step[step > 0]
+        if len(step):
+            shortest = min(shortest, float(step.min()))
+    return shortest
 
 
 def _world_builds(case: Case) -> bool:

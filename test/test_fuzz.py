@@ -177,6 +177,21 @@ def test_found_bug_a_repaired_multi_part_obstacle_keeps_the_robot_radius():
     assert nearest >= 0.5 * (1 - 1e-12), f"a path passes {nearest / 0.5:.4f} radii from the obstacle"
 
 
+def test_found_bug_inflation_keeps_the_radius_beside_a_very_short_edge():
+    """A sliver 7e-5 thick and 720 long, inflated by 0.904: GEOS merged the fillets of its end
+    edge's two corners into a chord spanning 22.5 degrees plus the edge's angle, so a path
+    passed 0.9042756 from it (1 - 7.4e-6 of the radius; fuzz.py --seed 11, case 233)."""
+    sliver = [[73.64611728599357, 367.11671550843784], [794.1591207013249, 367.11671550843784],
+              [794.1591207013249, 367.11678454614514], [73.64611728599357, 367.11678454614514]]
+    r = 0.9042823224274191
+    world = World.from_coordinates([sliver], bounds=[0, 0, 950, 750], robot_radius=r)
+    assert world.free.boundary.distance(Polygon(sliver)) >= r * (1 - 1e-12)
+    result = plan(world, (452.1, 444.1), (475.2, 329.7), PlannerConfig(population_size=8, generations=2),
+                  rng=0)
+    nearest = min(LineString(p).distance(Polygon(sliver)) for p in result.paths)
+    assert nearest >= r * (1 - 1e-12), f"a path passes {nearest / r:.7f} radii from the sliver"
+
+
 def test_found_bug_an_accepted_map_is_not_rejected_by_the_widest_seed():
     """widest_path plans in World(region), the free space eroded by the bottleneck clearance,
     whose smaller extent can fail the resolution check the map itself passed; plan raised

@@ -77,6 +77,54 @@ def test_robot_radius_inflates_obstacles_and_shrinks_border():
         world.check_endpoints((3.5, 5), (8, 8))
 
 
+def _radius_kept(world, obstacle) -> float:
+    """How far the free space stays from ``obstacle`` (a shapely geometry), map units."""
+    return float(world.free.boundary.distance(obstacle))
+
+
+def test_inflation_keeps_the_radius_beside_an_edge_much_shorter_than_it():
+    """GEOS merges the fillets of a 1e-4 end edge's two corners into chords that span a
+    quantum plus the edge's angle: the plain buffer kept 1 - 7.9e-6 of the radius."""
+    from shapely.geometry import Polygon
+    sliver = Polygon([(1, 5), (8, 5), (8, 5.0001), (1, 5.0001)])
+    world = World(box(-2, 0, 10, 10), [sliver], robot_radius=1.0)
+    assert _radius_kept(world, sliver) >= 1.0 * (1 - 1e-12)
+
+
+def test_inflation_keeps_the_radius_where_geos_buffers_at_reduced_precision():
+    """This staircase of grid cells (from a random grid) makes GEOS retry its buffer at 12
+    significant digits, whose rounding kept 0.2 m - 3.6e-11."""
+    from moea_planner.core.occupancy import occupancy_to_polygons
+    cells = [".#..#.", ".#####", "..#...", "###...", "#.##..", "..#...", "..#..."]
+    grid = np.array([[c == "#" for c in row] for row in cells[::-1]])     # row 0 at the bottom
+    obstacles = occupancy_to_polygons(grid, 0.05, (21.066821225323512, 10.211067790409347))
+    plain = shapely.buffer(obstacles[0], 0.2 * world_module._inflation_scales(obstacles)[0],
+                           quad_segs=world_module._BUFFER_QUAD_SEGS)
+    assert plain.boundary.distance(obstacles[0]) < 0.2 * (1 - 1e-12)     # what is corrected
+    world = World(box(20, 9, 23, 12), obstacles, robot_radius=0.2)
+    assert _radius_kept(world, obstacles[0]) >= 0.2 * (1 - 1e-12)
+
+
+def test_a_short_inflation_is_grown_and_one_that_stays_short_is_an_error(monkeypatch):
+    """The correction itself, against buffers made short on purpose (half the radius)."""
+    real_scales = world_module._inflation_scales
+    border, obstacle = box(0, 0, 10, 10), box(4, 4, 6, 6)
+    monkeypatch.setattr(world_module, "_inflation_scales",
+                        lambda polygons: 0.5 * real_scales(polygons))
+    world = World(border, [obstacle], robot_radius=1.0)
+    assert _radius_kept(world, obstacle) >= 1.0 * (1 - 1e-12)
+    assert world.border.boundary.distance(border.boundary) >= 1.0 * (1 - 1e-12)
+    monkeypatch.setattr(world_module, "_INFLATION_ROUNDS", 0)
+    with pytest.raises(InvalidMapError, match=r"robot-radius inflation of the workspace border "
+                                              r"keeps only 0\.\d+ of robot_radius 1 after 0 "):
+        World(border, [obstacle], robot_radius=1.0)
+    # Only the obstacles short: the error names the first of them.
+    monkeypatch.setattr(world_module, "_inflation_scales", lambda polygons: real_scales(polygons)
+                        * np.array([1.0 if p.equals(border) else 0.5 for p in polygons]))
+    with pytest.raises(InvalidMapError, match=r"inflation of obstacle 0 keeps only 0\.\d+ of"):
+        World(border, [box(7, 7, 8, 8), obstacle], robot_radius=1.0)
+
+
 def test_non_finite_coordinate_names_obstacle_and_value():
     with pytest.raises(InvalidMapError, match=r"obstacle 1 .*nan"):
         World.from_coordinates([[[1, 1], [2, 1], [2, 2]], [[3, 3], [math.nan, 3], [4, 4]]],

@@ -3,7 +3,8 @@
 The robot is a point; a positive ``robot_radius`` inflates every obstacle and shrinks the border
 (Minkowski sum with a disc, approximated by Shapely's buffer with 4 segments per quarter
 circle whose arcs circumscribe the disc, so the approximation is conservative: at most 2 % of
-the radius too wide, never too narrow). The free space ``F`` is ``border − ∪ obstacles`` as one (Multi)Polygon, so overlapping
+the radius too wide, never too narrow; each inflated outline's distance is checked, see
+:func:`_inflated`). The free space ``F`` is ``border − ∪ obstacles`` as one (Multi)Polygon, so overlapping
 obstacles merge and a gap of zero width between two obstacles (a shared edge) is not passable.
 Where obstacles meet at single points only, ``F``'s polygons touch there and a path may pass
 through such a point: it touches both obstacles without entering either.
@@ -59,6 +60,14 @@ UNTILED_QUERY_SEGMENTS = 256
 #: exact Minkowski sum (never optimistic) and exceed it by at most 2 % of the radius at the
 #: right-angled corners of occupancy grids, at most 4.5 % anywhere.
 _BUFFER_QUAD_SEGS = 4
+
+#: Every inflated outline is checked to keep the robot radius (:func:`_inflated`) to within
+#: this fraction of the coordinates' magnitude: 4 ulps, their rounding.
+_COORDINATE_RTOL = 2.0 ** -50
+
+#: Corrections of one outline at most before an inflation that does not keep the radius is
+#: an error (one was always enough in the fuzzer's worlds and on the nav2 maps).
+_INFLATION_ROUNDS = 4
 
 #: A map whose extent is below this fraction of its largest coordinate's magnitude is below
 #: float64's resolution for planning (a 1e-6 wide map 1e5 from the origin spans ~70 000 ulps;
@@ -154,12 +163,11 @@ class World:
                 f"(its extent must be at least {_MIN_RELATIVE_EXTENT:g} of its coordinates); "
                 "shift its coordinates towards the origin")
         if robot_radius > 0:
-            border = border.buffer(-robot_radius * float(_inflation_scales([border])[0]),
-                                   quad_segs=_BUFFER_QUAD_SEGS)
+            # Rounding allowance of the check that every inflated outline keeps the radius.
+            slack = _COORDINATE_RTOL * magnitude
+            border = _inflated(np.array([border], dtype=object), -robot_radius, slack)[0]
             geoms = np.array(self.original_obstacles, dtype=object)
-            scales = _inflation_scales(geoms)
-            obstacles = list(shapely.buffer(geoms, robot_radius * scales,
-                                            quad_segs=_BUFFER_QUAD_SEGS)) if len(geoms) else []
+            obstacles = list(_inflated(geoms, robot_radius, slack)) if len(geoms) else []
             if simplify > 0:
                 obstacles = simplified_outward(obstacles, simplify)
                 border = simplified_outward([border], simplify, inward=True)[0]
@@ -625,6 +633,48 @@ def _radius(value) -> float:
     if not math.isfinite(radius) or radius < 0:
         raise InvalidMapError(f"robot_radius must be a finite number >= 0, got {value!r}")
     return radius
+
+
+def _inflated(polygons: np.ndarray, radius: float, slack: float) -> np.ndarray:
+    """``polygons`` (P,) buffered by ``radius`` (< 0: shrunk) with the scales of
+    :func:`_inflation_scales`, each checked to keep |radius| from its polygon's outline (to
+    within ``slack``, map units) and grown where it does not, (P,).
+
+    GEOS departs from the corner model of the scales in two ways, both found by measuring:
+    an edge much shorter than the radius merges the fillets of its two corners into chords
+    that span a quantum plus the edge's angle (a sliver 7e-5 thick inflated by 0.9 kept
+    0.9 - 6.7e-6), and a buffer GEOS retries at reduced precision rounds its vertices to 12
+    significant digits (nav2's depot: 0.2 m - 6.5e-11). A failing outline is grown by twice
+    its shortfall with mitred corners (a point beyond it is then farther from the polygon than
+    the shortfall plus the old distance; no vertex is added), checked again, at most
+    :data:`_INFLATION_ROUNDS` times.
+
+    Raises:
+        InvalidMapError: an outline still short of the radius after those rounds.
+    """
+    shrink = radius < 0
+    radius = abs(radius)
+    distance = radius * _inflation_scales(polygons)
+    out = shapely.buffer(polygons, -distance if shrink else distance, quad_segs=_BUFFER_QUAD_SEGS)
+    # Points beyond a buffer's outline are at least this far from its polygon (for a shrunk
+    # border: from the border's outline).
+    reference = shapely.boundary(polygons) if shrink else polygons
+    check = np.arange(len(polygons))
+    for corrections in range(_INFLATION_ROUNDS + 1):
+        kept = shapely.distance(shapely.boundary(out[check]), reference[check])
+        short = kept < radius - slack              # NaN (an empty result) is never short
+        if not short.any():
+            return out
+        check, kept = check[short], kept[short]
+        if corrections == _INFLATION_ROUNDS:
+            break
+        growth = 2 * (radius - kept)
+        out[check] = shapely.buffer(out[check], -growth if shrink else growth, join_style="mitre")
+    which = "the workspace border" if shrink else f"obstacle {int(check[0])}"
+    raise InvalidMapError(
+        f"the robot-radius inflation of {which} keeps only {float(kept[0]):.17g} of "
+        f"robot_radius {radius:.17g} after {_INFLATION_ROUNDS} corrections of GEOS's buffer; "
+        "simplify that outline")
 
 
 def _inflation_scales(polygons) -> np.ndarray:
