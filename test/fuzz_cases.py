@@ -657,11 +657,22 @@ class OracleGeometry:
 
 
 def blocked_region(obstacles, border):
-    """union_all of the obstacles and a band outside the border (prepared)."""
+    """union_all of the obstacles and a band outside the border (prepared).
+
+    Computed on coordinates shifted by the border's lower-left corner wherever that shift is
+    exact for every vertex: far from the origin GEOS's snapping fallback, at the precision
+    of the coordinates, closed a slit 1.7e-8 wide (seed 22, case 92: the planner's path along
+    its edge then counted as crossing a zero-width gap)."""
+    xmin, ymin, xmax, ymax = border.bounds
+    corner = np.array([xmin, ymin])
+    geoms = np.array([border, *obstacles], dtype=object)
+    coords = shapely.get_coordinates(geoms)
+    shift = corner if np.array_equal((coords - corner) + corner, coords) else np.zeros(2)
+    border, *obstacles = shapely.transform(geoms, lambda c: c - shift)
     xmin, ymin, xmax, ymax = border.bounds
     pad = max(xmax - xmin, ymax - ymin)
     outside = box(xmin - pad, ymin - pad, xmax + pad, ymax + pad).difference(border)
-    blocked = shapely.union_all(list(obstacles) + [outside])
+    blocked = shapely.transform(shapely.union_all(list(obstacles) + [outside]), lambda c: c + shift)
     shapely.prepare(blocked)
     return blocked
 

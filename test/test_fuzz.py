@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 import shapely
 from hypothesis import HealthCheck, event, given, note, settings, strategies as st
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import LineString, Polygon, box
 
 from fuzz_cases import (BORDER_KINDS, ENDPOINT_KINDS, FEATURE_POOL, GOAL_ONLY_KINDS,
-                        OPEN_BUGS, ORIGIN_KINDS, Case, Knobs, judge, known_bug, make_case,
-                        reproduction, run_case)
+                        OPEN_BUGS, ORIGIN_KINDS, Case, Knobs, blocked_region, judge, known_bug,
+                        make_case, reproduction, run_case)
 from moea_planner.core import (InvalidMapError, MapWarning, NoValidPathError, PlannerConfig,
                                PlanResult, World, plan, shortest_path)
 
@@ -128,6 +128,26 @@ def test_the_oracle_catches_an_untyped_error_and_a_wrong_endpoint_error():
     assert judge(_square_case((5.0, 5.0), (9.0, 9.0)), StartOccupiedError((5.0, 5.0))).failures == []
 
 
+def test_the_oracle_keeps_a_slit_far_from_the_origin():
+    """A wall with a slit 1.7e-8 wide, crossed by two triangles, 1.9e4 from the origin: GEOS's
+    union at the coordinates' precision closed the slit, so the oracle counted a path along its
+    edge as crossing a zero-width gap (fuzz.py --seed 22, case 92); its union now runs near
+    the origin."""
+    x0, x1 = 19273.925660389745, 19273.925660507924
+    lower = [(x0, 33.41976440095959), (x0, 33.41979677405899), (x1, 33.41979677405899),
+             (x1, 33.41976440095959)]
+    upper = [(x0, 33.419796790622314), (x0, 33.419814721903826), (x1, 33.419814721903826),
+             (x1, 33.419796790622314)]
+    triangles = [[(19273.925659408185, 33.41978034809622), (19273.925659032684, 33.41978300364206),
+                  (19273.92566221672, 33.41978380967898)],
+                 [(19273.925660955665, 33.41978349044357), (19273.925661774876, 33.41978845002589),
+                  (19273.925659864457, 33.41978796640373)]]
+    border = box(19273.92565259731, 33.419768975590884, 19273.925668034462, 33.419814721903826)
+    blocked = blocked_region([Polygon(p) for p in [lower, upper] + triangles], border)
+    along = LineString([(x0 - 1e-7, 33.41979677405899), (x1 + 1e-7, 33.41979677405899)])
+    assert not shapely.relate_pattern(along, blocked, "T********")
+
+
 def test_a_case_replays_identically():
     a = make_case(Knobs(features=("wall", "grid", "donut")), np.random.default_rng(5))
     b = make_case(Knobs(features=("wall", "grid", "donut")), np.random.default_rng(5))
@@ -227,6 +247,26 @@ def test_found_bug_chords_free_agrees_with_covers_far_from_the_origin():
     a, b = np.array([[x0, y0]]), np.array([[x1, y0]])           # along the bottom edge
     assert world.segments_free(a, b)[0] and world.chords_free(a, b)[0]
     plan(world, (x0, y0), (x1, y1), PlannerConfig(population_size=8, generations=2), rng=0)
+
+
+def test_found_bug_free_space_far_from_the_origin_is_computed_near_it():
+    """Two touching obstacles 7.8e4 from the origin on a map 1.7e-4 wide: GEOS's overlay at the
+    coordinates' precision left World.free 1.1e-7 deep inside them, and a path entered one by
+    3.5e-9 (fuzz.py --seed 23, case 2315). The overlay now runs on shifted coordinates."""
+    quad = [[-77868.72986060644, 1.388805263086885], [-77868.72986333775, 1.3888052814713758],
+            [-77868.72986561249, 1.3888053083217733], [-77868.72985720691, 1.3888052820983898]]
+    tri = [[-77868.72986300277, 1.3888052792166097], [-77868.72986482602, 1.3888052722268414],
+           [-77868.72986318724, 1.3888052611961468]]
+    bounds = [-77868.72992483157, 1.3888051959263366, -77868.72975052049, 1.3888067920697857]
+    world = World.from_coordinates([quad, tri], bounds=bounds)
+    tol = 2.0 ** -48 * abs(bounds[0])                  # the oracle's rounding allowance
+    boundary_vertices = shapely.points(shapely.get_coordinates(world.free.boundary))
+    for obstacle in map(Polygon, (quad, tri)):
+        inside = boundary_vertices[shapely.contains(obstacle, boundary_vertices)]
+        assert shapely.distance(obstacle.boundary, inside).max(initial=0.0) <= tol
+        corners = shapely.points(shapely.get_coordinates(obstacle))
+        uncovered = corners[shapely.contains(world.free, corners)]
+        assert shapely.distance(world.free.boundary, uncovered).max(initial=0.0) <= tol
 
 
 def test_found_bug_free_space_excludes_the_obstacles_far_from_the_origin():

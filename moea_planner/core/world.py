@@ -179,8 +179,7 @@ class World:
                 f"robot_radius {robot_radius:g} leaves no free space inside the border")
         self.border = border
         self.obstacles = tuple(obstacles)
-        free = border.difference(polygon_union(obstacles)) if obstacles else border
-        free = _polygonal_part(free)
+        free = _polygonal_part(_free_space(border, obstacles) if obstacles else border)
         if free.is_empty:
             raise InvalidMapError("the obstacles cover the whole workspace: no free space")
         self.free = free
@@ -580,6 +579,33 @@ def _within(a: BaseGeometry, b: BaseGeometry, distance: float) -> bool:
     dwithin, prepared; Shapely 2.0 computes the distance)."""
     dwithin = getattr(shapely, "dwithin", None)
     return bool(dwithin(a, b, distance) if dwithin else shapely.distance(a, b) <= distance)
+
+
+#: A map farther from the origin than this many times its extent has its free space computed
+#: on shifted coordinates (:func:`_free_space`).
+_SHIFT_BEYOND_EXTENTS = 4.0
+
+
+def _free_space(border: BaseGeometry, obstacles: Sequence[BaseGeometry]) -> BaseGeometry:
+    """``border − ∪ obstacles``. Far from the origin the overlay runs on coordinates shifted
+    by the border's lower-left corner, where that shift is exact for every vertex: GEOS's
+    overlay then works at the precision of the map's own size, not of its distance from the
+    origin, where its snapping fallback moves corners by ~1e-12 of the coordinates (found by
+    the fuzzer: a free space 2.2e-8 deep inside an obstacle, on a map 1.7e-4 wide 7.8e4 from
+    the origin). The shift back is exact for the input vertices and rounds the overlay's new
+    intersection points to the coordinates' own resolution."""
+    xmin, ymin, xmax, ymax = border.bounds
+    geoms = np.array([border, *obstacles], dtype=object)
+    coords = shapely.get_coordinates(geoms)
+    magnitude = float(np.abs(coords).max())
+    if magnitude <= _SHIFT_BEYOND_EXTENTS * max(xmax - xmin, ymax - ymin):
+        return border.difference(polygon_union(list(obstacles)))
+    corner = np.array([xmin, ymin])
+    if not np.array_equal((coords - corner) + corner, coords):     # a shift that rounds
+        return border.difference(polygon_union(list(obstacles)))
+    shifted = shapely.transform(geoms, lambda c: c - corner)
+    free = shifted[0].difference(polygon_union(list(shifted[1:])))
+    return shapely.transform(free, lambda c: c + corner)
 
 
 def polygon_union(polygons) -> BaseGeometry:
