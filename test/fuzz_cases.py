@@ -629,6 +629,7 @@ class OracleGeometry:
     tol: float
     _union: object = None
     _blocked: object = None
+    _solid_blocked: object = None
 
     @property
     def union(self):
@@ -645,6 +646,18 @@ class OracleGeometry:
         if self._blocked is None:
             self._blocked = blocked_region(self.obstacles, self.border)
         return self._blocked
+
+    @property
+    def solid_blocked(self):
+        """:attr:`blocked` without the obstacles no point can lie deeper than tol inside
+        (:func:`_inradius_bound`): slivers thinner than the coordinates' rounding, whose
+        relate results within a union are meaningless (fuzz.py --seed 24, case 2862: a path
+        across a 5e-13 sliver in a 1e5 map counted as 6e3 deep inside the union)."""
+        if self._solid_blocked is None:
+            solid = [o for o in self.obstacles if _inradius_bound(o, self.tol) > self.tol]
+            self._solid_blocked = (self.blocked if len(solid) == len(self.obstacles)
+                                   else blocked_region(solid, self.border))
+        return self._solid_blocked
 
     def point_clearly_free(self, p: np.ndarray) -> bool:
         """Inside the border and farther than the (inflated) radius + tol from every obstacle
@@ -947,6 +960,13 @@ def _judge_path(geoms: OracleGeometry, path, row, start, goal, notes: list,
                  errs.append(("infeasible", f"enters original obstacle {k} by {d:.3g} (tol {tol:.3g})")))
         if not trivial and not errs and shapely.relate_pattern(geom, geoms.blocked, "T********"):
             d = _depth(geom, geoms.blocked)
+            if d > tol and geoms.solid_blocked is not geoms.blocked:
+                # Crossing the rounding-level obstacles is tolerated above; judge the union
+                # of the others.
+                solid = geoms.solid_blocked
+                d = _depth(geom, solid) if shapely.relate_pattern(geom, solid, "T********") else 0.0
+                if d <= tol:
+                    notes.append("sub-resolution obstacle: the union's relate is judged without it")
             if d > tol:
                 errs.append(("zero-width gap crossed", f"runs {d:.3g} deep through the union "
                              "of the obstacles and the outside of the border"))
@@ -1125,7 +1145,7 @@ INFLATION_SHORTFALL = 1 - math.cos(3 * math.pi / 32) / math.cos(math.pi / 16)
 
 
 #: Names of the known bugs below that the current core still has: the fuzz test tolerates a
-#: failure only with one of these signatures (the others would be regressions). All seven
+#: failure only with one of these signatures (the others would be regressions). All eight
 #: found so far are fixed; the classifier still names a failure that brings one back.
 OPEN_BUGS: set[str] = set()
 
@@ -1141,6 +1161,8 @@ def known_bug(case: Case, outcome) -> str | None:
         if any(isinstance(g, MultiPolygon) for g in geoms.obstacles + [geoms.border]):
             return "radius inflation ignores multi-part obstacles"
         return "radius inflation not conservative"
+    if rules == {"untyped"} and "zero-size array to reduction" in outcome.message:
+        return "tolerant dominance emptied the repository"
     if (rules == {"error"} and outcome.kind == "InvalidMapError"
             and "resolution" in outcome.message and _world_builds(case)):
         return "widest seed's sub-World rejected below resolution"

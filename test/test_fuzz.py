@@ -25,6 +25,8 @@ from fuzz_cases import (BORDER_KINDS, ENDPOINT_KINDS, FEATURE_POOL, GOAL_ONLY_KI
                         make_case, reproduction, run_case)
 from moea_planner.core import (InvalidMapError, MapWarning, NoValidPathError, PlannerConfig,
                                PlanResult, World, plan, shortest_path)
+from moea_planner.core.batch import PathBatch
+from moea_planner.core.repository import Repository
 
 knobs = st.builds(
     Knobs,
@@ -148,6 +150,23 @@ def test_the_oracle_keeps_a_slit_far_from_the_origin():
     assert not shapely.relate_pattern(along, blocked, "T********")
 
 
+def test_the_oracle_judges_the_union_without_slivers_below_rounding():
+    """A triangle 5e-13 wide and 3e4 long in a 1e5 map (below the coordinates' rounding:
+    crossing it counts as rounding) made GEOS's relate on the union call a straight path 6e3
+    deep inside it (fuzz.py --seed 24, case 2862)."""
+    sliver = [[10603.909527644271, 25950.65660189156], [12258.028642672274, 39683.926301759944],
+              [13912.147757700277, 53417.19600162834]]
+    quad = [[10450.529985114677, 11411.96355997324], [8679.835130198002, 39834.8438412433],
+            [11911.464451161582, 35503.442736673256], [12490.270485348075, 22277.453798878814]]
+    start, goal = (7163.782440143064, 106538.22410600219), (11911.464451161582, 35503.442736673256)
+    case = Case(obstacles=[sliver, quad], start=start, goal=goal,
+                bounds=(3351.0446540390585, 6937.598752911421, 15437.323040896408, 107283.52864780427))
+    outcome = judge(case, _result([[start, goal]], [[math.dist(start, goal), -0.0, 0.0]]))
+    assert not any(f.startswith(("zero-width gap crossed", "infeasible")) for f in outcome.failures), \
+        outcome.failures
+    assert any(n.startswith("sub-resolution obstacle") for n in outcome.notes), outcome.notes
+
+
 def test_a_case_replays_identically():
     a = make_case(Knobs(features=("wall", "grid", "donut")), np.random.default_rng(5))
     b = make_case(Knobs(features=("wall", "grid", "donut")), np.random.default_rng(5))
@@ -212,7 +231,22 @@ def test_found_bug_inflation_keeps_the_radius_beside_a_very_short_edge():
     assert nearest >= r * (1 - 1e-12), f"a path passes {nearest / r:.7f} radii from the sliver"
 
 
-def test_found_bug_an_accepted_map_is_not_rejected_by_the_widest_seed():
+def test_found_bug_nearly_equal_paths_do_not_empty_the_repository():
+    """Candidates equal up to 1e-15 in length and 1e-9 in smoothness (a 6e-6 map far from
+    the origin): within the tie tolerance each of these three beats the next, so none was
+    kept and the repository's update raised ValueError (fuzz.py --seed 26, case 2014;
+    test_pareto.py checks the filter on all eleven rows of that update)."""
+    objectives = np.array([[6.2101000911627155e-06, -0.0, 88.66110828898505],
+                           [6.210100087613065e-06, -0.0, 88.66110828844224],
+                           [6.210100084063414e-06, -0.0, 88.66110828789945]])
+    batch = PathBatch.from_paths([np.array([[0.0, 0.0], [1.0, 0.0]])] * 3)
+    batch.objectives = objectives
+    rep = Repository(capacity=10, divisions=4, rtol=1e-9)
+    rep.update(batch, np.random.default_rng(0))
+    assert len(rep) >= 1
+
+
+
     """widest_path plans in World(region), the free space eroded by the bottleneck clearance,
     whose smaller extent can fail the resolution check the map itself passed; plan raised
     InvalidMapError instead of planning that seed on the map."""

@@ -24,10 +24,14 @@ def nondominated_mask(objectives: np.ndarray, rtol: float = 0.0) -> np.ndarray:
     """Rows of objectives (M, k) (all minimised) that no other row dominates, (M,) bool.
 
     Differences up to ``rtol`` times the largest magnitude of an objective over the set count
-    as ties (0: exact comparisons). A row is dropped when another row is no worse in every
+    as ties (0: exact comparisons). A row is beaten when another row is no worse in every
     objective (within the tolerance) and either better beyond the tolerance in one of them,
     or tied in all and earlier in the array: of tied rows (duplicates when ``rtol`` is 0) only
-    the first is kept.
+    the first is kept. The rows nobody beats are returned, unless that leaves a beaten row
+    that no returned row beats: within a tolerance the relation is neither transitive nor
+    acyclic (found by the fuzzer: three nearly equal rows each beating the next emptied the
+    set). Then the rows are decided by :func:`_kernel`, so the result is never empty for
+    M > 0 and always exactly non-dominated.
     """
     if len(objectives) == 0:
         return np.zeros(0, bool)
@@ -41,22 +45,62 @@ def nondominated_mask(objectives: np.ndarray, rtol: float = 0.0) -> np.ndarray:
         np.left_shift(_ONE, (order & 63).astype(np.uint64))
     prefix = np.bitwise_or.accumulate(onehot, axis=1).reshape(k * (m + 1), words)
     ranked = np.take_along_axis(cols, order, axis=1)
-    tol = rtol * np.abs(cols).max(axis=1) if rtol else np.zeros(k)
-    # Row numbers into ``prefix``: the rows no worse than each row's value (+ tol) in
-    # objective c, and those better beyond the tolerance.
-    no_worse = np.empty((k, m), np.int64)
-    better = np.empty((k, m), np.int64)
-    for c in range(k):
-        no_worse[c] = ranked[c].searchsorted(cols[c] + tol[c], side="right") + c * (m + 1)
-        better[c] = ranked[c].searchsorted(cols[c] - tol[c], side="left") + c * (m + 1)
-    no_worse, better = prefix.take(no_worse, axis=0), prefix.take(better, axis=0)  # (k, M, W)
-    weakly = np.bitwise_and.reduce(no_worse, axis=0)
-    strictly = np.bitwise_or.reduce(better, axis=0)
     # Rows before each row in the array: the tie-break.
     row = np.arange(m)
     earlier = np.where(np.arange(words)[None, :] < (row >> 6)[:, None], _ALL, np.uint64(0))
     earlier[row, row >> 6] = np.left_shift(_ONE, (row & 63).astype(np.uint64)) - _ONE
-    return ~(weakly & (strictly | earlier)).any(axis=1)
+
+    def beaten_by(tol: np.ndarray) -> np.ndarray:
+        """(M, W) bitsets: bit j of row i set when row j beats row i within ``tol`` (k,)."""
+        # Row numbers into ``prefix``: the rows no worse than each row's value (+ tol) in
+        # objective c, and those better beyond the tolerance.
+        no_worse = np.empty((k, m), np.int64)
+        better = np.empty((k, m), np.int64)
+        for c in range(k):
+            no_worse[c] = ranked[c].searchsorted(cols[c] + tol[c], side="right") + c * (m + 1)
+            better[c] = ranked[c].searchsorted(cols[c] - tol[c], side="left") + c * (m + 1)
+        weakly = np.bitwise_and.reduce(prefix.take(no_worse, axis=0), axis=0)
+        strictly = np.bitwise_or.reduce(prefix.take(better, axis=0), axis=0)
+        return weakly & (strictly | earlier)
+
+    beaten = beaten_by(rtol * np.abs(cols).max(axis=1) if rtol else np.zeros(k))
+    unbeaten = ~beaten.any(axis=1)
+    # Exactly the relation is a strict partial order: every beaten row is beaten by an
+    # unbeaten one. Within a tolerance that can fail.
+    if not rtol or (unbeaten | (beaten & _bits(unbeaten, words)).any(axis=1)).all():
+        return unbeaten
+    return _kernel(beaten, beaten_by(np.zeros(k)), words)
+
+
+def _bits(mask: np.ndarray, words: int) -> np.ndarray:
+    """A bool mask (M,) as the bitset of its rows, (W,) uint64 (row j: bit j % 64 of word j // 64)."""
+    padded = np.zeros(words * 64, bool)
+    padded[:len(mask)] = mask
+    return np.packbits(padded, bitorder="little").view("<u8").astype(np.uint64)
+
+
+def _kernel(beaten: np.ndarray, dominated: np.ndarray, words: int) -> np.ndarray:
+    """The rows no kept row beats, where ``beaten`` (M, W) (bitsets as in
+    :func:`nondominated_mask`) may be cyclic; ``dominated`` (M, W) is the exact relation.
+    Rows none of whose remaining beaters is left are kept first (in the first round the
+    unbeaten ones); when only rows in cycles are undecided, the earliest of them that no
+    undecided row exactly dominates. Each kept row removes the rows it beats or exactly
+    dominates, so the result is exactly non-dominated. (M,) bool."""
+    m = len(beaten)
+    kept = np.zeros(m, bool)
+    alive = np.ones(m, bool)                      # neither beaten nor dominated by a kept row
+    while True:
+        undecided = alive & ~kept
+        if not undecided.any():
+            return kept
+        free = undecided & ~(beaten & _bits(alive, words)).any(axis=1)
+        if not free.any():
+            maximal = undecided & ~(dominated & _bits(undecided, words)).any(axis=1)
+            free = np.zeros(m, bool)
+            free[np.flatnonzero(maximal)[0]] = True
+        kept |= free
+        chosen = _bits(free, words)
+        alive &= kept | ~((beaten | dominated) & chosen).any(axis=1)
 
 
 def dominated_by(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
