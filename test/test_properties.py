@@ -199,29 +199,6 @@ def test_every_returned_path_is_feasible_exact_and_nondominated(seed, n_obstacle
         assert -obj[1] == pytest.approx(independent_clearance(world, path), rel=1e-6, abs=1e-9)
 
 
-def test_bottleneck_capped_by_an_endpoint_takes_one_erosion(monkeypatch):
-    """Where the start's own clearance caps every path's, c is that clearance, found with one
-    erosion (to (1 - rel_tol) of it, the region returned) instead of a bisection."""
-    from moea_planner.core import World, erosion
-    from moea_planner.core.seeding import clearance_bottleneck
-    walls = [[[4, 0], [6, 0], [6, 4], [4, 4]], [[4, 6], [6, 6], [6, 10], [4, 10]]]
-    world = World.from_coordinates(walls, bounds=[0, 0, 10, 10])
-    depths = []
-    real = erosion.eroded_free_space
-    monkeypatch.setattr(erosion, "eroded_free_space",
-                        lambda w, c, quad_segs=4: depths.append(c) or real(w, c, quad_segs))
-    start, goal = np.array([0.5, 5.0]), np.array([8.0, 5.0])   # 0.5 from the border: the cap
-    erosion.ErosionTimes.of(world).calibrate()
-    depths.clear()
-    c, region = clearance_bottleneck(world, start, goal, rel_tol=1e-3)
-    assert c == 0.5 and depths == [0.5 * (1 - 1e-3)]
-    assert region.intersects(shapely.Point(start)) and region.intersects(shapely.Point(goal))
-    # Not capped (the 2-wide gap's half-width 1 is below both endpoints' clearance): bisection.
-    depths.clear()
-    c, _ = clearance_bottleneck(world, np.array([2.0, 5.0]), goal, rel_tol=1e-3)
-    assert c == pytest.approx(1.0, rel=2e-3) and len(depths) > 5
-
-
 def test_widest_path_keeps_the_gap_half_width():
     from moea_planner.core import World
     from moea_planner.core.seeding import clearance_bottleneck

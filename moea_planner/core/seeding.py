@@ -183,9 +183,7 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
     c is the largest value for which start and goal stay in one connected part of the free
     space eroded by c (``free.buffer(-c)``), found by bisection to ``rel_tol`` relative (at
     most :data:`_MAX_BISECTIONS` steps: when even the slightest erosion separates start and
-    goal, c comes out as 0); it never exceeds the clearance of start or goal. Where start and
-    goal still connect at (1 − rel_tol) times that upper bound, c is the bound itself (the
-    true value lies within rel_tol below it) and no bisection runs. Returns
+    goal, c comes out as 0); it never exceeds the clearance of start or goal. Returns
     (c, region) where region is the eroded component holding both at c·(1 − rel_tol), or None
     when c is 0. Every erosion's time is reserved with ``checkpoint`` first (a
     :class:`~.termination.Checkpoint` or :data:`~.termination.no_checkpoint`).
@@ -225,18 +223,15 @@ def clearance_bottleneck(world: World, start: np.ndarray, goal: np.ndarray, rel_
         margin = measure.zone * np.pi / 256          # half the spacing of the samples
         hi = min(float(world.point_clearance(centre + ring).max()) + margin
                  for centre in (start, goal))
-    # Where the bound is reached (an endpoint's clearance caps the path's, as it mostly does
-    # with eq. 3), c lies within rel_tol below it: the region at hi · (1 − rel_tol), the one
-    # returned, answers that without an erosion by hi itself.
-    region = component(hi * (1 - rel_tol)) if hi > 0 else None
-    if region is not None:
-        return hi, region
     lo = 0.0
-    for _ in range(_MAX_BISECTIONS):
-        if not hi - lo > rel_tol * hi:
-            break
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if component(mid) is not None else (lo, mid)
+    if hi > 0 and component(hi) is not None:
+        lo = hi
+    else:
+        for _ in range(_MAX_BISECTIONS):
+            if not hi - lo > rel_tol * hi:
+                break
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if component(mid) is not None else (lo, mid)
     margin = lo * (1 - rel_tol)
     return lo, (component(margin) if margin > 0 else None)
 
