@@ -597,11 +597,11 @@ def _free_space(border: BaseGeometry, obstacles: Sequence[BaseGeometry]) -> Base
     xmin, ymin, xmax, ymax = border.bounds
     geoms = np.array([border, *obstacles], dtype=object)
     coords = shapely.get_coordinates(geoms)
-    magnitude = float(np.abs(coords).max())
-    if magnitude <= _SHIFT_BEYOND_EXTENTS * max(xmax - xmin, ymax - ymin):
-        return border.difference(polygon_union(list(obstacles)))
     corner = np.array([xmin, ymin])
-    if not np.array_equal((coords - corner) + corner, coords):     # a shift that rounds
+    extent = max(xmax - xmin, ymax - ymin)
+    near_origin = float(np.abs(coords).max()) <= _SHIFT_BEYOND_EXTENTS * extent
+    # Near the origin no shift is needed; a shift that rounds a vertex would move the map.
+    if near_origin or not np.array_equal((coords - corner) + corner, coords):
         return border.difference(polygon_union(list(obstacles)))
     shifted = shapely.transform(geoms, lambda c: c - corner)
     free = shifted[0].difference(polygon_union(list(shifted[1:])))
